@@ -1,0 +1,83 @@
+"""The child process that runs the engine.
+
+Compiled Numba loops do not see signals or Python exceptions, so the solver runs here, in a
+process of its own that the supervisor can kill. The child reports over a pipe:
+("progress", time, step, eta_s), then one final message: ("done",), ("cancelled",),
+("failed", reason). A child that dies without a final message crashed (e.g. out of memory).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import signal
+import time
+import traceback
+from multiprocessing.connection import Connection
+from multiprocessing.synchronize import Event
+
+PROGRESS_PERIOD = 0.2  # seconds between progress messages; the engine calls back every step
+
+
+def _die_with_parent() -> None:
+    # If the worker is SIGKILLed it cannot stop us; without this, an orphaned solver would
+    # keep writing the checkpoint while the job's next attempt resumes from it.
+    try:
+        libc = ctypes.CDLL("libc.so.6", use_errno=True)
+        libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass  # not Linux: should_stop's parent check below still covers it, step by step
+
+
+def run_child(
+    scene_json: str,
+    out_dir: str,
+    checkpoint_path: str,
+    checkpoint_every: int,
+    max_particles: int,
+    conn: Connection,
+    stop: Event,
+    parent_pid: int,
+) -> None:
+    _die_with_parent()
+    if os.getppid() != parent_pid:  # the parent died before prctl took effect
+        return
+    import engine
+    from engine.progress import Progress
+
+    last_sent = 0.0
+
+    def progress(p: Progress) -> None:
+        nonlocal last_sent
+        now = time.monotonic()
+        if now - last_sent >= PROGRESS_PERIOD:
+            last_sent = now
+            conn.send(("progress", float(p.time), int(p.step), p.eta_s))
+
+    def should_stop() -> bool:
+        return stop.is_set() or os.getppid() != parent_pid
+
+    try:
+        engine.run(
+            engine.load_scene(scene_json),
+            out_dir,
+            progress=progress,
+            should_stop=should_stop,
+            checkpoint_path=checkpoint_path,
+            checkpoint_every=checkpoint_every,
+            max_particles=max_particles,
+        )
+    except engine.Cancelled:
+        conn.send(("cancelled",))
+    except engine.SceneError as exc:
+        conn.send(("failed", f"scene error: {exc.field}: {exc.message}"))
+    except engine.SimulationError as exc:
+        conn.send(("failed", f"simulation failed: {exc}"))
+    except Exception as exc:  # noqa: BLE001 - a bug; re-running would fail the same way
+        tb = traceback.extract_tb(exc.__traceback__)
+        where = f" at {os.path.basename(tb[-1].filename)}:{tb[-1].lineno}" if tb else ""
+        conn.send(("failed", f"internal error: {type(exc).__name__}: {exc}{where}"))
+    else:
+        conn.send(("done",))
+    finally:
+        conn.close()
