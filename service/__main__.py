@@ -1,0 +1,7 @@
+"""`python -m service ...` is `runup ...`."""
+
+import sys
+
+from service.cli import main
+
+sys.exit(main())
