@@ -41,3 +41,22 @@ def plane_triangles(x0: float, y0: float, x1: float, y1: float, z: float = 0.0) 
 @pytest.fixture
 def plane_stl(tmp_path: Path) -> Path:
     return write_binary_stl(tmp_path / "plane.stl", plane_triangles(0, 0, 10, 10))
+
+
+def heightfield_triangles(f, x0: float, x1: float, y0: float, y1: float, n: int) -> np.ndarray:  # noqa: ANN001
+    """Two triangles per cell of an n x n grid of z = f(x, y)."""
+    xs = np.linspace(x0, x1, n + 1)
+    ys = np.linspace(y0, y1, n + 1)
+    X, Y = np.meshgrid(xs, ys, indexing="ij")
+    P = np.stack([X, Y, f(X, Y)], axis=-1)
+    a, b, c, d = P[:-1, :-1], P[1:, :-1], P[1:, 1:], P[:-1, 1:]
+    t1 = np.stack([a, b, c], axis=-2).reshape(-1, 3, 3)
+    t2 = np.stack([a, c, d], axis=-2).reshape(-1, 3, 3)
+    return np.concatenate([t1, t2])
+
+
+def box_triangles(lo, hi) -> np.ndarray:  # noqa: ANN001
+    import trimesh
+
+    box = trimesh.creation.box(bounds=np.array([lo, hi], dtype=float))
+    return box.triangles
