@@ -35,6 +35,8 @@ def particle_count(scene: Scene) -> int:
         return _fallback_count(scene)
     try:
         return int(estimate_particle_count(scene))
+    except ImportError:  # a part it needs (e.g. the terrain model) has not landed yet
+        return _fallback_count(scene)
     except (OverflowError, MemoryError, ValueError) as exc:
         if isinstance(exc, SceneError | TerrainError):
             raise
