@@ -66,6 +66,7 @@ class Worker:
                  self.db.url.render_as_string(hide_password=True))
         try:
             while any(t.is_alive() for t in threads):
+                self._touch_heartbeat_file()
                 for t in threads:
                     t.join(0.5)
         finally:
@@ -73,6 +74,15 @@ class Worker:
             for t in threads:
                 t.join()
             self.db.dispose()
+
+
+    def _touch_heartbeat_file(self) -> None:
+        path = self.settings.worker_heartbeat_file
+        if path is not None:
+            try:
+                path.touch()
+            except OSError:
+                log.warning("cannot touch the heartbeat file %s", path)
 
 
 def run_worker(settings: WorkerSettings, concurrency: int = 1) -> None:

@@ -26,6 +26,9 @@ class WorkerSettings(BaseSettings):
     max_duration: float = Field(default=3600.0, gt=0, description="Simulated seconds per job")
     checkpoint_every: int = Field(default=100, ge=1, description="Steps between checkpoints")
     poll_seconds: float = Field(default=0.5, gt=0, description="Idle worker's queue poll period")
+    worker_heartbeat_file: Path | None = Field(
+        default=None, description="Touched every few seconds by a live worker (health checks)"
+    )
 
     @property
     def resolved_database_url(self) -> str:
