@@ -138,9 +138,18 @@ def _split_images(links: list[str]) -> tuple[list[dict], list[dict]]:
         item = {"src": src, "name": name, "caption": name.replace("_", " ")}
         (frames if name.startswith("frame_") else maps).append(item)
     order = ["max_depth", "max_speed", "max_momentum_flux"]
-    maps.sort(
-        key=lambda m: (order.index(m["name"]) if m["name"] in order else len(order), m["name"])
-    )
+
+    def rank(m: dict) -> tuple:
+        name = m["name"]
+        if name in order:
+            return (order.index(name), 0.0, name)
+        # arrival_time_1cm, _10cm, _5mm...: by threshold, not alphabetically
+        hit = re.fullmatch(r"arrival_time_(\d+)(cm|mm)", name)
+        if hit:
+            return (len(order), int(hit[1]) * (10 if hit[2] == "cm" else 1), name)
+        return (len(order) + 1, 0.0, name)
+
+    maps.sort(key=rank)
     return frames, maps
 
 

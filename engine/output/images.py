@@ -19,6 +19,7 @@ import math
 import os
 import tempfile
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -123,6 +124,7 @@ def _render_frame(
 
     extent = float(np.max(bounds[1::2] - bounds[::2]))
     psize = _point_size(dx, extent, size, dim)
+    fscale = min(size[0] / 1280, size[1] / 720)  # text scales with the picture
     pl = pv.Plotter(off_screen=True, window_size=list(size))
     try:
         pl.set_background(BACKGROUND[0], top=BACKGROUND[1])
@@ -163,12 +165,15 @@ def _render_frame(
                     "color": "black",
                     "fmt": "%.2g",
                     "n_labels": 5,
-                    "title_font_size": 18,
-                    "label_font_size": 15,
+                    "title_font_size": max(8, round(18 * fscale)),
+                    "label_font_size": max(7, round(15 * fscale)),
                 },
             )
         pl.add_text(
-            f"{title}   t = {time:.3g} s", position="upper_left", font_size=12, color="black"
+            f"{title}   t = {time:.3g} s",
+            position="upper_left",
+            font_size=max(6, round(12 * fscale)),
+            color="black",
         )
         # Axes in metres around the particles (both views).
         pl.show_bounds(
@@ -177,7 +182,7 @@ def _render_frame(
             ytitle="y (m)" if dim == 3 else "",
             ztitle="z (m)",
             color="black",
-            font_size=10,
+            font_size=max(6, round(10 * fscale)),
             location="outer",
             show_yaxis=dim == 3,
             show_ylabels=dim == 3,
@@ -272,6 +277,7 @@ def _nice_length(span: float) -> float:
 
 def _scale_bar(ax: Any, extent: tuple[float, float, float, float]) -> None:
     """A round-length bar in the lower left, sized in data units (metres)."""
+    import matplotlib
     from matplotlib.font_manager import FontProperties
     from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar
 
@@ -287,7 +293,7 @@ def _scale_bar(ax: Any, extent: tuple[float, float, float, float]) -> None:
         sep=4,
         frameon=True,
         size_vertical=0.012 * (extent[3] - extent[2]),
-        fontproperties=FontProperties(size=10),
+        fontproperties=FontProperties(size=matplotlib.rcParams["font.size"]),
     )
     bar.patch.set_alpha(0.8)
     ax.add_artist(bar)
@@ -346,63 +352,99 @@ def render_maps(
     terrain = g["terrain"][()] if "terrain" in g else None
     title = title or _scene(f).get("name", "")
     dpi = 100
+    # Text scales with the picture, so small thumbnails stay legible and large ones balanced.
+    font = float(np.clip(10.0 * min(size[0] / 1280, size[1] / 720), 5.0, 16.0))
+    grid = _MapGrid(x, y, spacing, extent, terrain, title)
     out = []
     for stem, label, unit, data in _map_layers(g):
-        fig, ax = plt.subplots(figsize=(size[0] / dpi, size[1] / dpi), dpi=dpi)
-        try:
-            if len(y) == 1:
-                # 2-D scene: one row of cells, so a profile along x says more than a map.
-                ax.plot(x, data[0], color=WATER_COLORS[2], lw=2)
-                ax.fill_between(x, 0, np.nan_to_num(data[0]), color=WATER_COLORS[3], alpha=0.4)
-                ax.set_xlabel("x (m)")
-                ax.set_ylabel(f"{label} ({unit})")
-                ax.grid(alpha=0.3)
-            else:
-                if terrain is not None and np.isfinite(terrain).any():
-                    ax.imshow(
-                        _hillshade(terrain, spacing),
-                        origin="lower",
-                        extent=extent,
-                        cmap="gray",
-                        vmin=0,
-                        vmax=1,
-                        alpha=0.6,
-                        interpolation="nearest",
-                    )
-                cmap = "viridis_r" if stem.startswith("arrival") else water_cmap().reversed()
-                if stem == "max_momentum_flux":
-                    cmap = "magma_r"
-                finite = data[np.isfinite(data)]
-                vmax = float(finite.max()) if finite.size and finite.max() > 0 else 1.0
-                im = ax.imshow(
-                    np.ma.masked_invalid(data),
-                    origin="lower",
-                    extent=extent,
-                    cmap=cmap,
-                    vmin=0.0,
-                    vmax=vmax,
-                    interpolation="nearest",
-                )
-                # A colour bar as tall as the map, whatever the map's aspect ratio.
-                from mpl_toolkits.axes_grid1 import make_axes_locatable
-
-                cax = make_axes_locatable(ax).append_axes("right", size="3%", pad=0.15)
-                cb = fig.colorbar(im, cax=cax)
-                cb.set_label(f"{label} ({unit})")
-                ax.set_xlabel("x (m)")
-                ax.set_ylabel("y (m)")
-                ax.set_aspect("equal")
-                ax.set_xlim(extent[0], extent[1])
-                ax.set_ylim(extent[2], extent[3])
-                _scale_bar(ax, extent)
-            ax.set_title(f"{title}: {label}" if title else label)
-            fig.tight_layout()
-            fig.canvas.draw()
-            img = np.asarray(fig.canvas.buffer_rgba())[..., :3]
-        finally:
-            plt.close(fig)
+        with matplotlib.rc_context({"font.size": font}):
+            img = _render_map(plt, grid, size, dpi, stem, label, unit, data)
         out.append(_save_png(img, out_dir / f"{stem}.png"))
     return out
+
+
+@dataclass(frozen=True)
+class _MapGrid:
+    x: np.ndarray
+    y: np.ndarray
+    spacing: float
+    extent: tuple[float, float, float, float]
+    terrain: np.ndarray | None
+    title: str
+
+
+def _render_map(
+    plt: Any,
+    grid: _MapGrid,
+    size: tuple[int, int],
+    dpi: int,
+    stem: str,
+    label: str,
+    unit: str,
+    data: np.ndarray,
+) -> np.ndarray:
+    x, y, spacing, extent, terrain, title = (
+        grid.x,
+        grid.y,
+        grid.spacing,
+        grid.extent,
+        grid.terrain,
+        grid.title,
+    )
+    fig, ax = plt.subplots(figsize=(size[0] / dpi, size[1] / dpi), dpi=dpi)
+    try:
+        if len(y) == 1:
+            # 2-D scene: one row of cells, so a profile along x says more than a map.
+            ax.plot(x, data[0], color=WATER_COLORS[2], lw=2)
+            ax.fill_between(x, 0, np.nan_to_num(data[0]), color=WATER_COLORS[3], alpha=0.4)
+            ax.set_xlabel("x (m)")
+            ax.set_ylabel(f"{label} ({unit})")
+            ax.grid(alpha=0.3)
+        else:
+            if terrain is not None and np.isfinite(terrain).any():
+                ax.imshow(
+                    _hillshade(terrain, spacing),
+                    origin="lower",
+                    extent=extent,
+                    cmap="gray",
+                    vmin=0,
+                    vmax=1,
+                    alpha=0.6,
+                    interpolation="nearest",
+                )
+            cmap = "viridis_r" if stem.startswith("arrival") else water_cmap().reversed()
+            if stem == "max_momentum_flux":
+                cmap = "magma_r"
+            finite = data[np.isfinite(data)]
+            vmax = float(finite.max()) if finite.size and finite.max() > 0 else 1.0
+            im = ax.imshow(
+                np.ma.masked_invalid(data),
+                origin="lower",
+                extent=extent,
+                cmap=cmap,
+                vmin=0.0,
+                vmax=vmax,
+                interpolation="nearest",
+            )
+            # A colour bar as tall as the map, whatever the map's aspect ratio.
+            from mpl_toolkits.axes_grid1 import make_axes_locatable
+
+            cax = make_axes_locatable(ax).append_axes("right", size="3%", pad=0.15)
+            cb = fig.colorbar(im, cax=cax)
+            cb.set_label(f"{label} ({unit})")
+            ax.set_xlabel("x (m)")
+            ax.set_ylabel("y (m)")
+            ax.set_aspect("equal")
+            ax.set_xlim(extent[0], extent[1])
+            ax.set_ylim(extent[2], extent[3])
+            _scale_bar(ax, extent)
+        ax.set_title(f"{title}: {label}" if title else label)
+        fig.tight_layout()
+        fig.canvas.draw()
+        img = np.asarray(fig.canvas.buffer_rgba())[..., :3]
+    finally:
+        plt.close(fig)
+    return img
 
 
 def _write_gif(frames: list[Path], path: Path, fps: float = 4.0) -> Path:
