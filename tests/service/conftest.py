@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 
 from tests.service.harness import Api, runup_env
-from tests.worker.fixtures import db_url, pg_url  # noqa: F401 - pytest fixtures
+from tests.worker.fixtures import db_url, engine_ready, pg_url  # noqa: F401 - pytest fixtures
 
 
 @pytest.fixture

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import json
 import os
+import subprocess
+import sys
 import uuid
 from collections.abc import Iterator
 from pathlib import Path
@@ -90,3 +92,27 @@ def db_url(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[str]:
         yield url
     finally:
         drop_pg_schema(schema)
+
+
+def _run_cli_scene(scene: dict, out: Path, timeout: float = 300) -> subprocess.CompletedProcess:
+    """`python -m service run SCENE --out DIR` in a fresh process (as a user would)."""
+    repo = Path(__file__).resolve().parents[2]
+    path = out.parent / f"{out.name}.json"
+    path.write_text(json.dumps(scene))
+    env = {k: v for k, v in os.environ.items() if not k.startswith("RUNUP_")}
+    env["PYTHONPATH"] = str(repo)
+    return subprocess.run([sys.executable, "-m", "service", "run", str(path), "--out", str(out)],
+                          cwd=repo, env=env, capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.fixture(scope="session")
+def engine_ready(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """Run the tiny scene once through `runup run`: proves the engine works and fills the
+    Numba cache, so that the worker tests' solver processes do not all compile at once."""
+    out = tmp_path_factory.mktemp("warm") / "tiny"
+    proc = _run_cli_scene(TINY_SCENE, out)
+    if proc.returncode != 0 and "NotImplementedError" in proc.stderr:
+        pytest.skip("engine.run is not implemented yet")
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-4000:]
+    assert (out / "result.h5").is_file()
+    return out

@@ -1,0 +1,153 @@
+"""Real worker processes on a real database: many jobs, each run exactly once; a worker
+SIGKILLed mid-job loses it to another worker, which resumes from the checkpoint."""
+
+from __future__ import annotations
+
+import json
+import re
+import signal
+from collections import Counter
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+from tests.service.harness import Worker, runup_env, wait_for
+from tests.worker.fixtures import tiny_scene
+from worker import jobdirs
+from worker.schema import SUCCEEDED
+from worker.store import JobStore
+
+STARTED = re.compile(r"job (\w+) attempt (\d+) started")
+
+
+def _enqueue(store: JobStore, scene: dict, n: int = 1) -> list[str]:
+    text = json.dumps(scene)
+    return [store.create_job(text, name=scene.get("name", "scene"),
+                             duration=scene["duration"]).job["id"] for _ in range(n)]
+
+
+def solver_pids(worker_pid: int) -> list[int]:
+    pids: list[int] = []
+    for task in Path(f"/proc/{worker_pid}/task").glob("*"):
+        try:
+            pids += [int(p) for p in (task / "children").read_text().split()]
+        except OSError:
+            pass
+    return pids
+
+
+def pid_alive(pid: int) -> bool:
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return False
+    return stat.rsplit(")", 1)[1].split()[0] != "Z"  # a zombie has exited
+
+
+@pytest.mark.usefixtures("engine_ready")
+def test_three_workers_twenty_jobs_each_run_once(db_url: str, tmp_path: Path) -> None:
+    data = tmp_path / "data"
+    env = runup_env(data, db_url, lease_seconds=10, poll_seconds=0.2)
+    store = JobStore.from_url(db_url)
+    ids = _enqueue(store, tiny_scene(name="many", duration=0.01,
+                                     outputs={"frames": [0.01], "images": False}), 20)
+    workers = [Worker(env, tmp_path / f"w{i}.log") for i in range(3)]
+    try:
+        def all_done() -> bool:
+            rows, _ = store.list_jobs(limit=100)
+            return all(r["state"] in ("succeeded", "failed", "cancelled") for r in rows)
+
+        wait_for(all_done, timeout=150, period=0.5, what="20 jobs to finish")
+    finally:
+        for w in workers:
+            w.stop()
+    rows = {r["id"]: r for r in store.list_jobs(limit=100)[0]}
+    assert {r["state"] for r in rows.values()} == {SUCCEEDED}, [r["error"] for r in rows.values()]
+    assert all(r["attempt"] == 1 for r in rows.values())
+    # Each job was started exactly once across all workers' logs, and by some worker.
+    starts = Counter()
+    per_worker = Counter()
+    for i, w in enumerate(workers):
+        for jid, _attempt in STARTED.findall(w.log_path.read_text()):
+            starts[jid] += 1
+            per_worker[i] += 1
+    assert starts == Counter({jid: 1 for jid in ids})
+    assert len(per_worker) >= 2, per_worker  # the work was shared
+    for jid in ids:
+        assert (jobdirs.result_dir(data / "jobs", jid) / "result.h5").is_file()
+    store.dispose()
+
+
+def _frames(path: Path) -> dict[str, np.ndarray]:
+    """Every dataset under the result's frames (particle fields at the frame times)."""
+    out: dict[str, np.ndarray] = {}
+    with h5py.File(path, "r") as h5:
+        def visit(name: str, obj: object) -> None:
+            if isinstance(obj, h5py.Dataset) and name.startswith("frames"):
+                out[name] = obj[()]
+        h5.visititems(visit)
+    return out
+
+
+@pytest.mark.usefixtures("engine_ready")
+def test_sigkilled_worker_job_resumes_from_checkpoint(db_url: str, tmp_path: Path) -> None:
+    data = tmp_path / "data"
+    env = runup_env(data, db_url, lease_seconds=2, checkpoint_every=5, poll_seconds=0.2)
+    store = JobStore.from_url(db_url)
+    scene = tiny_scene(name="resume", duration=0.25,
+                       outputs={"frames": [0.0, 0.1, 0.25], "images": False})
+    (jid,) = _enqueue(store, scene)
+    checkpoint = jobdirs.checkpoint_path(data / "jobs", jid)
+    first = Worker(env, tmp_path / "first.log")
+    second = reference = None
+    try:
+        # Let it get well past a checkpoint, then kill the worker outright.
+        wait_for(lambda: checkpoint.exists() and store.get_job(jid)["step"] >= 15, timeout=90,
+                 period=0.05, what="a checkpoint")
+        solvers = solver_pids(first.pid)
+        assert solvers, "the solver runs in a child process"
+        step_at_kill = store.get_job(jid)["step"]
+        first.proc.send_signal(signal.SIGKILL)
+        first.proc.wait()
+        # The solver dies with its worker: no orphan keeps writing the checkpoint.
+        wait_for(lambda: not any(pid_alive(p) for p in solvers), timeout=3,
+                 what="the orphaned solver to die")
+        assert store.get_job(jid)["state"] == "running"  # until the lease expires
+
+        second = Worker(env, tmp_path / "second.log")
+        seen_steps: list[int] = []
+
+        def retaken() -> bool:
+            job = store.get_job(jid)
+            if job["attempt"] == 2 and job["state"] == "running" and job["step"] > 0:
+                seen_steps.append(job["step"])
+            return job["state"] == SUCCEEDED
+
+        wait_for(retaken, timeout=120, period=0.02, what="the job to succeed on retry")
+        job = store.get_job(jid)
+        assert job["attempt"] == 2 and job["error"] is None
+        log = second.log_path.read_text()
+        assert f"job {jid} attempt 2 started" in log
+        # Resumed, not restarted: the first progress of attempt 2 is past the kill's checkpoint.
+        if seen_steps:
+            assert min(seen_steps) >= 5, seen_steps
+        assert step_at_kill >= 15
+
+        # Same result as an uninterrupted run of the same scene.
+        (ref,) = _enqueue(store, scene)
+        wait_for(lambda: store.get_job(ref)["state"] == SUCCEEDED, timeout=120, period=0.2,
+                 what="the reference run")
+        reference = ref
+    finally:
+        for w in (first, second):
+            if w is not None and w.alive():
+                w.stop()
+    resumed = _frames(jobdirs.result_dir(data / "jobs", jid) / "result.h5")
+    uninterrupted = _frames(jobdirs.result_dir(data / "jobs", reference) / "result.h5")
+    assert resumed and resumed.keys() == uninterrupted.keys()
+    for name, values in uninterrupted.items():
+        np.testing.assert_array_equal(resumed[name], values, err_msg=name)
+    store.dispose()
+
