@@ -2,8 +2,9 @@
 
     uvicorn --factory service.app:create_app      (settings from RUNUP_* variables)
 
-app.state holds `settings` (service.settings.Settings) and `store` (worker.store.JobStore),
-for routers such as service.pages.
+app.state holds `settings` (service.settings.Settings), `store` (worker.store.JobStore) and
+`demo_scene` (the preloaded demo's scene with terrain ids, or None), for routers such as
+service.pages.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from fastapi.responses import RedirectResponse
 import engine
 from service import problems
 from service.auth import ApiKeyMiddleware
+from service.demo import load_demo_scene
 from service.routes import jobs, results, system, terrains
 from service.settings import Settings
 from worker.store import JobStore
@@ -35,6 +37,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         settings.jobs_dir.mkdir(parents=True, exist_ok=True)
         settings.terrains_dir.mkdir(parents=True, exist_ok=True)
         app.state.store = JobStore.from_url(settings.resolved_database_url)
+        app.state.demo_scene = load_demo_scene(settings)  # written by `runup serve`
         try:
             yield
         finally:

@@ -40,6 +40,8 @@ def run_child(
     parent_pid: int,
 ) -> None:
     _die_with_parent()
+    # Ctrl-C in a terminal reaches the whole process group; the worker decides what stops.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     if os.getppid() != parent_pid:  # the parent died before prctl took effect
         return
     import engine

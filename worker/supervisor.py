@@ -91,6 +91,7 @@ def run_attempt(
     started = time.monotonic()
     period = heartbeat_period(settings.lease_seconds)
     next_beat = started
+    last_held = started  # when a heartbeat last confirmed the lease
     progress = _Progress()
     final: tuple | None = None
     log.info("job %s attempt %d started (pid %s)", claim.job_id, claim.attempt, proc.pid)
@@ -121,8 +122,18 @@ def run_attempt(
             now = time.monotonic()
             if now >= next_beat:
                 next_beat = now + period
-                beat = heartbeat(db, claim, settings.lease_seconds, sim_time=progress.sim_time,
-                                 step=progress.step, eta_s=progress.eta_s)
+                try:
+                    beat = heartbeat(db, claim, settings.lease_seconds,
+                                     sim_time=progress.sim_time, step=progress.step,
+                                     eta_s=progress.eta_s)
+                except Exception:  # noqa: BLE001 - database briefly away: keep solving
+                    log.warning("job %s: heartbeat failed", claim.job_id, exc_info=True)
+                    if now - last_held > settings.lease_seconds:
+                        # The lease has run out meanwhile; someone else may run the job.
+                        stop_child(proc)
+                        return Outcome.LOST
+                    continue
+                last_held = now
                 if not beat.held:
                     log.warning("job %s: lease lost, stopping the solver", claim.job_id)
                     stop_child(proc)
