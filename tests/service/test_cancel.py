@@ -7,9 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from tests.service.harness import Api, Worker, runup_env, wait_for
+from tests.service.harness import Api, Worker, child_pids, pid_alive, runup_env, wait_for
 from tests.worker.fixtures import tiny_scene
-from tests.worker.test_workers import pid_alive, solver_pids
 
 
 @pytest.mark.usefixtures("engine_ready")
@@ -26,7 +25,7 @@ def test_cancel_running_job_stops_solver(tmp_path: Path) -> None:
             url = f"/v1/jobs/{job['id']}"
             wait_for(lambda: c.get(url).json()["step"] > 0, timeout=60, period=0.1,
                      what="the solver to make progress")
-            solvers = solver_pids(worker.pid)
+            solvers = child_pids(worker.pid)
             assert solvers
             t0 = time.monotonic()
             r = c.post(url + "/cancel")

@@ -13,7 +13,7 @@ import h5py
 import numpy as np
 import pytest
 
-from tests.service.harness import Worker, runup_env, wait_for
+from tests.service.harness import Worker, child_pids, pid_alive, runup_env, wait_for
 from tests.worker.fixtures import tiny_scene
 from worker import jobdirs
 from worker.schema import SUCCEEDED
@@ -26,24 +26,6 @@ def _enqueue(store: JobStore, scene: dict, n: int = 1) -> list[str]:
     text = json.dumps(scene)
     return [store.create_job(text, name=scene.get("name", "scene"),
                              duration=scene["duration"]).job["id"] for _ in range(n)]
-
-
-def solver_pids(worker_pid: int) -> list[int]:
-    pids: list[int] = []
-    for task in Path(f"/proc/{worker_pid}/task").glob("*"):
-        try:
-            pids += [int(p) for p in (task / "children").read_text().split()]
-        except OSError:
-            pass
-    return pids
-
-
-def pid_alive(pid: int) -> bool:
-    try:
-        stat = Path(f"/proc/{pid}/stat").read_text()
-    except OSError:
-        return False
-    return stat.rsplit(")", 1)[1].split()[0] != "Z"  # a zombie has exited
 
 
 @pytest.mark.usefixtures("engine_ready")
@@ -106,7 +88,7 @@ def test_sigkilled_worker_job_resumes_from_checkpoint(db_url: str, tmp_path: Pat
         # Let it get well past a checkpoint, then kill the worker outright.
         wait_for(lambda: checkpoint.exists() and store.get_job(jid)["step"] >= 15, timeout=90,
                  period=0.05, what="a checkpoint")
-        solvers = solver_pids(first.pid)
+        solvers = child_pids(first.pid)
         assert solvers, "the solver runs in a child process"
         step_at_kill = store.get_job(jid)["step"]
         first.proc.send_signal(signal.SIGKILL)
