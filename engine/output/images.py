@@ -30,6 +30,7 @@ import numpy as np
 # the pale background; walls are grey so that only water carries colour.
 WATER_COLORS = ["#08306b", "#08519c", "#2171b5", "#00a6d6", "#5fd3ef", "#bff3ff"]
 WALL_COLOR = "#9a9a9a"
+TERRAIN_COLOR = "#b9b4a8"  # the ground surface, when result.h5 has the terrain grid
 STRUCTURE_COLOR = "#b5651d"  # structures (kind 2) stand out from the terrain
 BACKGROUND = ("#ffffff", "#dbe4ee")  # bottom, top of the gradient
 
@@ -119,6 +120,7 @@ def _render_frame(
     size: tuple[int, int],
     title: str,
     camera: dict[str, Any],
+    terrain: Any = None,
 ) -> np.ndarray:
     import pyvista as pv
 
@@ -128,6 +130,15 @@ def _render_frame(
     pl = pv.Plotter(off_screen=True, window_size=list(size))
     try:
         pl.set_background(BACKGROUND[0], top=BACKGROUND[1])
+        if terrain is not None:
+            pl.add_mesh(
+                terrain,
+                color=TERRAIN_COLOR,
+                smooth_shading=True,
+                ambient=0.25,
+                diffuse=0.8,
+                specular=0.05,
+            )
         for k, color in ((1, WALL_COLOR), (2, STRUCTURE_COLOR)):
             sel = kind == k
             if sel.any():
@@ -187,6 +198,7 @@ def _render_frame(
             show_yaxis=dim == 3,
             show_ylabels=dim == 3,
             n_ylabels=3 if dim == 3 else 0,
+            n_zlabels=3,
         )
         centre = 0.5 * (bounds[::2] + bounds[1::2])
         if dim == 2:
@@ -197,12 +209,12 @@ def _render_frame(
                 (0, 0, 1),
             ]
         else:
-            direction = np.asarray(camera.get("direction", (0.55, -1.0, 0.65)), dtype=float)
+            direction = np.asarray(camera.get("direction", (-0.9, -0.75, 0.8)), dtype=float)
             direction /= np.linalg.norm(direction)
             focal = np.asarray(camera.get("focal_point", centre), dtype=float)
             pl.camera_position = [tuple(focal + 3 * extent * direction), tuple(focal), (0, 0, 1)]
         pl.reset_camera(bounds=list(bounds))
-        pl.camera.zoom(float(camera.get("zoom", 1.25 if dim == 2 else 1.3)))
+        pl.camera.zoom(float(camera.get("zoom", 1.25 if dim == 2 else 1.05)))
         # Slide the view so the scene sits left of the colour bar.
         cam = pl.camera
         look = np.subtract(cam.focal_point, cam.position)
@@ -214,6 +226,27 @@ def _render_frame(
     finally:
         pl.close()
     return np.asarray(img)
+
+
+def _terrain_surface(f: h5py.File) -> Any:
+    """The ground as a shaded surface from `/inundation/terrain` (heights at the grid's cell
+    centres), or None. Frames hold only walls near water, so on a terrain scene the dry land
+    would otherwise be missing from the picture."""
+    g = f.get("inundation")
+    if g is None or "terrain" not in g:
+        return None
+    x, y, z = g["x"][()], g["y"][()], g["terrain"][()]
+    if len(x) < 2 or len(y) < 2 or not np.isfinite(z).any():
+        return None
+    import pyvista as pv
+
+    xx, yy = np.meshgrid(x, y)
+    z = np.where(np.isfinite(z), z, np.nanmin(z))
+    return pv.StructuredGrid(xx, yy, z)
+
+
+def _short(text: str, n: int = 72) -> str:
+    return text if len(text) <= n else text[: n - 1].rstrip() + "…"
 
 
 def render_frames(
@@ -235,12 +268,16 @@ def render_frames(
         data.append((float(g.attrs.get("time", 0.0)), pos, np.linalg.norm(vel, axis=1), kind))
     if not data:
         return []
-    bounds = _domain_bounds(scene, [d[1] for d in data])
+    terrain = _terrain_surface(f) if dim == 3 else None
+    clouds = [d[1] for d in data]
+    if terrain is not None:
+        clouds.append(np.asarray(terrain.points))
+    bounds = _domain_bounds(scene, clouds)
     speeds = [s[kd == 0] for _, _, s, kd in data if (kd == 0).any()]
     vmax = max((float(np.nanmax(s)) for s in speeds), default=0.0)
     clim = (0.0, vmax if vmax > 0 else 1.0)
     camera = _camera_settings(scene)
-    title = title or scene.get("name", "")
+    title = _short(title or scene.get("name", ""))
     out = []
     width = max(3, len(str(len(keys) - 1)))
     for k, (t, pos, speed, kind) in zip(keys, data, strict=True):
@@ -256,6 +293,7 @@ def render_frames(
             size=size,
             title=title,
             camera=camera,
+            terrain=terrain,
         )
         name = f"frame_{int(k):0{width}d}.png" if k.isdigit() else f"frame_{k}.png"
         out.append(_save_png(img, out_dir / name))
@@ -350,7 +388,7 @@ def render_maps(
     spacing = float(g.attrs.get("spacing", x[1] - x[0] if len(x) > 1 else 1.0))
     extent = (x[0] - spacing / 2, x[-1] + spacing / 2, y[0] - spacing / 2, y[-1] + spacing / 2)
     terrain = g["terrain"][()] if "terrain" in g else None
-    title = title or _scene(f).get("name", "")
+    title = _short(title or _scene(f).get("name", ""), 60)
     dpi = 100
     # Text scales with the picture, so small thumbnails stay legible and large ones balanced.
     font = float(np.clip(10.0 * min(size[0] / 1280, size[1] / 720), 5.0, 16.0))

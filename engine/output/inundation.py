@@ -322,6 +322,20 @@ class InundationGrid:
         return path
 
 
+def crs_from_sidecar(stl_path: str | Path | None) -> str | None:
+    """The CRS recorded beside a terrain STL (`<stem>.meta.json`, written by the terrain
+    tools, key "crs"), or None: an STL alone carries no CRS, and then no GeoTIFF is made."""
+    if not stl_path:
+        return None
+    p = Path(stl_path)
+    meta = p.with_name(p.stem + ".meta.json")
+    try:
+        crs = json.loads(meta.read_text()).get("crs")
+    except (OSError, ValueError, AttributeError):
+        return None
+    return str(crs) if crs else None
+
+
 def _crs_text(crs: Any) -> str:
     if isinstance(crs, str):
         return crs

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import rasterio
 
-from engine.output.inundation import InundationGrid
+from engine.output.inundation import InundationGrid, crs_from_sidecar
 from engine.scene import load_scene
 
 DX = 0.05
@@ -164,3 +164,12 @@ def test_update_is_fast_for_1e5_particles() -> None:
     for k in range(5):
         grid.update(0.1 * k, pos, vel, 0.25)
     assert (time.perf_counter() - t0) / 5 < 0.05
+
+
+def test_crs_from_sidecar(tmp_path: Path) -> None:
+    stl = tmp_path / "coast.stl"
+    stl.write_text("solid x\nendsolid x\n")
+    assert crs_from_sidecar(stl) is None
+    (tmp_path / "coast.meta.json").write_text(json.dumps({"crs": "EPSG:6677", "cell": 5}))
+    assert crs_from_sidecar(stl) == "EPSG:6677"
+    assert crs_from_sidecar(None) is None
