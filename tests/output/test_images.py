@@ -118,3 +118,22 @@ def test_maps_from_accumulated_grid_with_terrain_and_profile(tmp_path: Path) -> 
         assert {"max_depth.png", "max_speed.png", "arrival_time_1cm.png"} <= {p.name for p in paths}
         img = _load(tmp_path / name / "max_depth.png")
         assert _water(img).sum() > 300
+
+
+def test_frame_draws_terrain_surface(tmp_path: Path) -> None:
+    import h5py
+
+    from engine.output.inundation import InundationGrid
+    from tests.output.conftest import write_result
+
+    h5 = write_result(tmp_path / "result.h5", 3, n_frames=1)
+    grid = InundationGrid(0, 2, 0, 0.5, 0.1, lambda x, y: 0.05 * x)
+    with h5py.File(h5, "a") as f:
+        grid.write(f)
+    (frame,) = render_images(h5, tmp_path / "images", size=SIZE, maps=False)
+    img = _load(frame).astype(int)
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    # the ground's warm grey: a little redder than blue, unlike the grey walls or the water
+    ground = (r - b > 6) & (r - b < 40) & (abs(r - g) < 12) & (r > 60)
+    assert ground.sum() > 2000
+    assert _water(img).sum() > 500  # the water is still visible over the ground
