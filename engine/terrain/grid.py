@@ -145,8 +145,9 @@ def points_to_grid(
         lo, hi = pts[:, :2].min(axis=0), pts[:, :2].max(axis=0)
         bounds = (float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1]))
     x0, y0, x1, y1 = bounds
-    nx = int(np.floor((x1 - x0) / cell + 1e-6)) + 1
-    ny = int(np.floor((y1 - y0) / cell + 1e-6)) + 1
+    # Enough nodes to cover the bounds (the last node may lie up to a cell beyond them).
+    nx = int(np.ceil((x1 - x0) / cell - 1e-6)) + 1
+    ny = int(np.ceil((y1 - y0) / cell - 1e-6)) + 1
     if nx * ny > MAX_NODES:
         raise TerrainError(f"a {nx} x {ny} grid at cell {cell:g} is too large; use a coarser cell")
     if nx < 2 or ny < 2:
@@ -202,8 +203,8 @@ def resample(
         return points_to_grid(pts, cell, b, grid.crs)
     from scipy.interpolate import RegularGridInterpolator
 
-    nx = int(np.floor((b[2] - b[0]) / cell + 1e-6)) + 1
-    ny = int(np.floor((b[3] - b[1]) / cell + 1e-6)) + 1
+    nx = int(np.ceil((b[2] - b[0]) / cell - 1e-6)) + 1
+    ny = int(np.ceil((b[3] - b[1]) / cell - 1e-6)) + 1
     xs = np.clip(b[0] + np.arange(nx) * cell, grid.xs[0], grid.xs[-1])
     ys = np.clip(b[1] + np.arange(ny) * cell, grid.ys[0], grid.ys[-1])
     f = RegularGridInterpolator((grid.xs, grid.ys), grid.z)

@@ -14,7 +14,6 @@ ground (no initial density error). Per lattice column with ground height zt:
 
 from __future__ import annotations
 
-import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -63,7 +62,10 @@ def resolve_path(ref: str, base_dir: str | Path | None = None) -> Path:
         if c.is_file():
             return c
     tried = ", ".join(str(c) for c in candidates)
-    raise TerrainError(f"terrain file {ref!r} not found (tried {tried})")
+    hint = ""
+    if "examples/" in p.as_posix():
+        hint = "; the example terrains are written by `runup terrain demo` / `runup terrain monai`"
+    raise TerrainError(f"terrain file {ref!r} not found (tried {tried}){hint}")
 
 
 # A scene is usually estimated and then built: keep the last ground heights.
@@ -317,9 +319,3 @@ def estimate_terrain_particles(
     n_wall = float(np.where(inside, layers, 0).sum()) * scale
     return int(n_fluid), int(n_wall)
 
-
-def validation_dir() -> Path:
-    """The shared validation data: $RUNUP_VALIDATION_DIR, else ../shared/validation beside the
-    checkout (CI has it there)."""
-    env = os.environ.get("RUNUP_VALIDATION_DIR")
-    return Path(env) if env else _REPO.parent / "shared" / "validation"

@@ -184,8 +184,10 @@ def check_triangles(
 
 
 def _shape_checks(mesh: trimesh.Trimesh) -> dict[str, Any]:
-    edges = mesh.edges_sorted
-    _, counts = np.unique(edges, axis=0, return_counts=True)
+    edges = mesh.edges_sorted.astype(np.int64)
+    # One int64 key per edge: 1-D unique is several times faster than unique rows.
+    keys = edges[:, 0] * (int(edges.max(initial=0)) + 1) + edges[:, 1]
+    _, counts = np.unique(keys, return_counts=True)
     open_edges = int(np.sum(counts == 1))
     watertight = open_edges == 0 and bool(np.all(counts == 2))
     # A height field: every face seen from above or below, never vertical, one sheet.
