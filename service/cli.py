@@ -95,15 +95,16 @@ def cmd_status(args: argparse.Namespace) -> int:
 
 
 # --- local runs ------------------------------------------------------------------------------
-def run_scene(scene_path: Path, out: Path, max_particles: int | None) -> int:
+def run_scene(scene_data: dict | str, out: Path, max_particles: int | None) -> int:
     """engine.run in this process, with a progress bar in simulated seconds."""
     from tqdm import tqdm
 
     import engine
     from engine.progress import Progress
 
-    scene = engine.load_scene(scene_path.read_text())
-    bar = tqdm(total=scene.duration, unit="s(sim)", bar_format=(
+    scene = engine.load_scene(scene_data)
+    out.mkdir(parents=True, exist_ok=True)
+    bar = tqdm(total=scene.duration, unit="s", bar_format=(
         "{l_bar}{bar}| {n:.3f}/{total:.3f} s simulated [{elapsed}<{remaining}] {postfix}"))
 
     def progress(p: Progress) -> None:
@@ -125,21 +126,34 @@ def run_scene(scene_path: Path, out: Path, max_particles: int | None) -> int:
         return 1
     bar.n = scene.duration
     bar.close()
+    (out / "checkpoint.h5").unlink(missing_ok=True)  # the run finished: nothing to resume
     for name, path in sorted(result.files.items()):
         print(f"{name}: {path}")
     return 0
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    return run_scene(Path(args.scene), Path(args.out), args.max_particles)
+    return run_scene(Path(args.scene).read_text(), Path(args.out), args.max_particles)
+
+
+def _absolute_stl_paths(scene: dict, root: Path) -> dict:
+    """The example scenes name their STL files relative to the repository root."""
+    refs = [scene["terrain"]] if scene.get("terrain") else []
+    refs += scene.get("structures", [])
+    for ref in refs:
+        if not Path(ref["stl"]).is_absolute() and (root / ref["stl"]).exists():
+            ref["stl"] = str((root / ref["stl"]).resolve())
+    return scene
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    scenes = sorted(EXAMPLES.glob("demo*.json")) or sorted(EXAMPLES.glob("*.json"))
+    scenes = sorted(EXAMPLES.glob("*demo*.json"))
     if not scenes:
         print(f"no demo scene in {EXAMPLES} yet", file=sys.stderr)
         return 2
-    return run_scene(scenes[0], Path(args.out), None)
+    scene = _absolute_stl_paths(json.loads(scenes[0].read_text()), EXAMPLES.parent)
+    print(f"running {scenes[0].name} into {args.out}", flush=True)
+    return run_scene(scene, Path(args.out), None)
 
 
 def cmd_estimate(args: argparse.Namespace) -> int:
