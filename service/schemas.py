@@ -110,8 +110,21 @@ def job_view(row: dict[str, Any], jobs_dir: Path, *, with_scene: bool = False) -
         started_at=iso(row["started_at"]),
         finished_at=iso(row["finished_at"]),
         links=links,
-        scene=json.loads(row["scene"]) if with_scene else None,
+        scene=_public_scene(json.loads(row["scene"]), jobs_dir.parent / "terrains")
+        if with_scene else None,
     )
+
+
+def _public_scene(scene: dict[str, Any], terrains_dir: Path) -> dict[str, Any]:
+    """The scene as submitted: stored terrain paths back to the terrain ids they came from."""
+    root = terrains_dir.resolve()
+    refs = [scene["terrain"]] if scene.get("terrain") else []
+    refs += scene.get("structures") or []
+    for ref in refs:
+        path = Path(ref.get("stl", ""))
+        if path.parent == root and path.suffix == ".stl":
+            ref["stl"] = path.stem
+    return scene
 
 
 def terrain_view(row: dict[str, Any]) -> Terrain:

@@ -33,15 +33,17 @@ def test_uploads(api: Api, data_dir: Path) -> None:
         _assert_problem(c.post("/v1/terrains", files={"file": ("big.stl", big)}), 413)
         # Too large, streamed without a length: refused at the limit.
         chunks = (b"\0" * 50_000 for _ in range(8))
-        r = c.post("/v1/terrains", content=chunks,
-                   headers={"content-type": "application/octet-stream"})
+        r = c.post(
+            "/v1/terrains", content=chunks, headers={"content-type": "application/octet-stream"}
+        )
         _assert_problem(r, 413)
         # Not an STL at all; a broken STL; a wrong content type.
         _assert_problem(c.post("/v1/terrains", files={"file": ("x.stl", b"hello")}), 415)
         body = _assert_problem(c.post("/v1/terrains", files={"file": ("n.stl", nan_stl())}), 422)
         assert body["detail"]
-        _assert_problem(c.post("/v1/terrains", content=b"{}",
-                               headers={"content-type": "application/json"}), 415)
+        _assert_problem(
+            c.post("/v1/terrains", content=b"{}", headers={"content-type": "application/json"}), 415
+        )
         _assert_problem(c.post("/v1/terrains", files={"other": ("p.stl", plane_stl())}), 422)
         assert _stored_files(data_dir) == []  # nothing half-written kept
 
@@ -53,6 +55,19 @@ def test_uploads(api: Api, data_dir: Path) -> None:
         assert c.get(f"/v1/terrains/{t['id']}").json()["id"] == t["id"]
         _assert_problem(c.get("/v1/terrains/nope"), 404)
         assert [p.name for p in _stored_files(data_dir)] == [f"{t['id']}.stl"]
+
+        # A scene names the uploaded terrain by its id; the job runs on the stored file.
+        scene = tiny_scene(dimensions=3, domain={"min": [0, 0, -0.1], "max": [1, 1, 0.5]},
+                           fluid={"boxes": []}, terrain={"stl": t["id"]},
+                           still_water_level=0.2, dx=0.1, duration=0.1,
+                           outputs={"frames": [], "images": False})
+        r = c.post("/v1/jobs", json=scene)
+        assert r.status_code == 202, r.text
+        job = c.get(r.headers["location"]).json()
+        assert job["scene"]["terrain"]["stl"] == t["id"]
+        body = _assert_problem(c.post("/v1/jobs", json={**scene, "terrain": {
+            "stl": "/etc/passwd"}}), 422)
+        assert body["field"] == "terrain.stl"
         assert c.get("/healthz").json()["status"] == "ok"
 
 
@@ -63,9 +78,13 @@ def test_scene_errors_name_the_field(api: Api) -> None:
             "fluid.boxes[0]": tiny_scene(fluid={"boxes": [{"min": [0, 0], "max": [0.5, 0.05]}]}),
             "domain.max": tiny_scene(domain={"min": [0, 0], "max": [0.1, "x"]}),
             "duration": tiny_scene(duration=1e6, outputs={"frames": [], "images": False}),
-            "terrain.stl": tiny_scene(dimensions=3, domain={"min": [0, 0, 0], "max": [1, 1, 1]},
-                                      fluid={"boxes": []}, terrain={"stl": "no-such-id"},
-                                      still_water_level=0.5),
+            "terrain.stl": tiny_scene(
+                dimensions=3,
+                domain={"min": [0, 0, 0], "max": [1, 1, 1]},
+                fluid={"boxes": []},
+                terrain={"stl": "no-such-id"},
+                still_water_level=0.5,
+            ),
             "nonsense": {**tiny_scene(), "nonsense": 1},
         }
         for field, scene in cases.items():
@@ -76,8 +95,10 @@ def test_scene_errors_name_the_field(api: Api) -> None:
         body = _assert_problem(c.post("/v1/jobs", json=tiny_scene(dx=0.0001)), 422)
         assert body["field"] == "dx" and "particles" in body["detail"]
         # Not JSON at all.
-        _assert_problem(c.post("/v1/jobs", content=b"{not json",
-                               headers={"content-type": "application/json"}), 422)
+        _assert_problem(
+            c.post("/v1/jobs", content=b"{not json", headers={"content-type": "application/json"}),
+            422,
+        )
         assert c.get("/v1/jobs").json()["total"] == 0  # nothing was queued
         assert c.get("/healthz").status_code == 200
 
@@ -95,15 +116,18 @@ def test_jobs_resource(api: Api) -> None:
         again = c.post("/v1/jobs", json=tiny_scene(name="first"), headers={"Idempotency-Key": "k1"})
         assert again.status_code == 202 and again.json()["id"] == job["id"]
         assert again.headers["idempotent-replayed"] == "true"
-        _assert_problem(c.post("/v1/jobs", json=tiny_scene(name="other"),
-                               headers={"Idempotency-Key": "k1"}), 422)
+        _assert_problem(
+            c.post("/v1/jobs", json=tiny_scene(name="other"), headers={"Idempotency-Key": "k1"}),
+            422,
+        )
 
         for i in range(4):
             assert c.post("/v1/jobs", json=tiny_scene(name=f"j{i}")).status_code == 202
         page = c.get("/v1/jobs", params={"limit": 2}).json()
         assert page["total"] == 5 and len(page["items"]) == 2 and page["next"]
         names = [j["name"] for j in page["items"]] + [
-            j["name"] for j in c.get(page["next"]).json()["items"]]
+            j["name"] for j in c.get(page["next"]).json()["items"]
+        ]
         assert names == ["j3", "j2", "j1", "j0"]
         _assert_problem(c.get("/v1/jobs", params={"limit": 0}), 422)
 
@@ -130,8 +154,10 @@ def test_api_keys(data_dir: Path, tmp_path: Path) -> None:
             _assert_problem(anon.get("/v1/jobs"), 401)
             _assert_problem(anon.get("/metrics"), 401)
             _assert_problem(anon.get("/v1/jobs", headers={"X-API-Key": "wrong"}), 403)
-        with server.client(headers={"X-API-Key": "alpha-key"}) as a, \
-                server.client(headers={"X-API-Key": "beta-key"}) as b:
+        with (
+            server.client(headers={"X-API-Key": "alpha-key"}) as a,
+            server.client(headers={"X-API-Key": "beta-key"}) as b,
+        ):
             job = a.post("/v1/jobs", json=tiny_scene()).json()
             assert a.get(f"/v1/jobs/{job['id']}").status_code == 200
             _assert_problem(b.get(f"/v1/jobs/{job['id']}"), 404)  # another key's job
