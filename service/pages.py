@@ -35,12 +35,12 @@ EXAMPLES = HERE.parent / "examples"
 # Result files a job page offers beside result.h5 (which the API serves with Range/ETag):
 # the XDMF index (save it next to result.h5 and ParaView opens the frames), the inundated
 # area and the GeoTIFF of the inundation grids.
-EXTRA_FILES = {
-    "result.xdmf": "application/xml",
-    "inundation.geojson": "application/geo+json",
-    "inundation.tif": "image/tiff",
-    "report.json": "application/json",
-    "frames.gif": "image/gif",
+EXTRA_FILES = {  # name -> (path inside the result directory, media type)
+    "result.xdmf": ("result.xdmf", "application/xml"),
+    "inundation.geojson": ("inundation.geojson", "application/geo+json"),
+    "inundation.tif": ("inundation.tif", "image/tiff"),
+    "report.json": ("report.json", "application/json"),
+    "frames.gif": ("images/frames.gif", "image/gif"),
 }
 
 # A scene small enough to finish in seconds: the form's default.
@@ -217,7 +217,7 @@ def job_page(job_id: str, store: Store, settings: AppSettings, owner: Owner) -> 
     report = _report(result) if row["state"] == SUCCEEDED else None
     extras = []
     if row["state"] == SUCCEEDED:
-        extras = [n for n in EXTRA_FILES if (result / n).is_file()]
+        extras = [n for n, (rel, _) in EXTRA_FILES.items() if (result / rel).is_file()]
     return _render(
         "job.html",
         title=f"Runup: {job.name}",
@@ -243,10 +243,11 @@ def job_file(job_id: str, name: str, store: Store, settings: AppSettings, owner:
     row = store.get_job(job_id, owner)
     if row is None or row["state"] != SUCCEEDED:
         raise Problem(404, "no such job result", slug="not-found")
-    path = jobdirs.result_dir(settings.jobs_dir, job_id) / name
+    rel, media = EXTRA_FILES[name]
+    path = jobdirs.result_dir(settings.jobs_dir, job_id) / rel
     if not path.is_file():
         raise Problem(404, f"the job has no {name}", slug="not-found")
-    return FileResponse(path, media_type=EXTRA_FILES[name], filename=name)
+    return FileResponse(path, media_type=media, filename=name)
 
 
 _STATIC_NAME = re.compile(r"^[a-z0-9][a-z0-9_.-]*\.(css|js|svg|png)$")

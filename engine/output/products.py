@@ -54,12 +54,13 @@ def finish_outputs(
     inundation: InundationGrid | None = None,
     images: bool | None = None,
     size: tuple[int, int] | None = None,
-    animation: bool = False,
+    animation: bool | None = None,
 ) -> dict[str, Any]:
     """Write `/inundation/` and `/scores/` into `h5_path`, then `result.xdmf`, the GeoJSON
     (and a GeoTIFF when the grid has a CRS) of the inundated area, and the PNG images under
     `out_dir/images/`. Returns {"files": {name: Path}, "report": {...}} where "report" is
-    JSON-ready: scores, image names, file names. `images` defaults to scene.outputs.images."""
+    JSON-ready: scores, image names, file names. `images` defaults to scene.outputs.images,
+    `animation` (frames.gif) to scene.outputs.animation when the schema has it, else off."""
     h5_path = Path(h5_path)
     out_dir = Path(out_dir)
     files: dict[str, Path] = {}
@@ -84,13 +85,14 @@ def finish_outputs(
             write_scores(h5_path, scores)
             report["scores"] = scores
     files["result.xdmf"] = write_xdmf(h5_path, out_dir / "result.xdmf")
+    outputs = getattr(scene, "outputs", None)
     if images is None:
-        outputs = getattr(scene, "outputs", None)
         images = bool(getattr(outputs, "images", True))
+    if animation is None:
+        animation = bool(getattr(outputs, "animation", False))
     if images:
         if size is None:
-            outputs = getattr(scene, "outputs", None)
-            size = tuple(getattr(outputs, "image_size", None) or (1280, 720))  # type: ignore[assignment]
+            size = tuple(getattr(outputs, "image_size", None) or (1280, 720))
         try:
             pngs = render_images(h5_path, out_dir / "images", size=size, animation=animation)
         except Exception as exc:  # noqa: BLE001 - pictures must not fail a finished run

@@ -39,22 +39,65 @@ function showJob(job) {
   });
 }
 
-// Follow one job until it ends; onEnd gets the final state.
+// Follow one job until it ends; onEnd gets the final state. A browser opens only ~6
+// connections per server over HTTP/1.1 and every EventSource holds one, so at most
+// MAX_STREAMS jobs stream at once; the others wait in `pending` and are polled meanwhile.
+const MAX_STREAMS = 3;
 const following = new Set();
+const pending = new Map(); // job id -> onEnd
+let pollTimer = null;
+
 function follow(jobId, onEnd) {
   if (following.has(jobId) || !window.EventSource) return;
+  if (following.size >= MAX_STREAMS) {
+    pending.set(jobId, onEnd);
+    startPolling();
+    return;
+  }
+  pending.delete(jobId);
   following.add(jobId);
   const es = new EventSource("/v1/jobs/" + jobId + "/events");
-  es.addEventListener("progress", (ev) => showJob(JSON.parse(ev.data)));
-  es.addEventListener("end", (ev) => {
+  const done = () => {
     es.close();
     following.delete(jobId);
+    const next = pending.keys().next();
+    if (!next.done) follow(next.value, pending.get(next.value));
+  };
+  es.addEventListener("progress", (ev) => showJob(JSON.parse(ev.data)));
+  es.addEventListener("end", (ev) => {
+    done();
     if (onEnd) onEnd(JSON.parse(ev.data));
   });
   es.onerror = () => {
     // The browser reconnects by itself; a closed stream (404, server gone) stops here.
-    if (es.readyState === EventSource.CLOSED) following.delete(jobId);
+    if (es.readyState === EventSource.CLOSED) done();
   };
+}
+
+function startPolling() {
+  if (pollTimer) return;
+  pollTimer = setInterval(async () => {
+    if (pending.size === 0) {
+      clearInterval(pollTimer);
+      pollTimer = null;
+      return;
+    }
+    try {
+      const resp = await fetch("/v1/jobs?limit=200", { credentials: "same-origin" });
+      if (!resp.ok) return;
+      for (const job of (await resp.json()).items) {
+        if (!pending.has(job.id)) continue;
+        showJob(job);
+        if (FINAL.includes(job.state)) {
+          const onEnd = pending.get(job.id);
+          pending.delete(job.id);
+          if (onEnd) onEnd({ state: job.state, error: job.error });
+        }
+      }
+    } catch (e) {
+      // the server is away for a moment: try again on the next tick
+    }
+  }, 2000);
 }
 
 function addRow(job) {
