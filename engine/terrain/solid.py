@@ -78,6 +78,23 @@ def thicken(mask: np.ndarray, layers: int) -> np.ndarray:
     return mask | ndimage.binary_dilation(thin, fp)
 
 
+def surface_samples(vertices: np.ndarray, faces: np.ndarray, spacing: float) -> np.ndarray:
+    """Points on every triangle, on a barycentric grid finer than `spacing` along the edges."""
+    tri = np.asarray(vertices, dtype=np.float64)[np.asarray(faces)]
+    edges = np.linalg.norm(tri - np.roll(tri, 1, axis=1), axis=2).max(axis=1)
+    n = np.maximum(np.ceil(edges / spacing), 1).astype(int)
+    out = [tri.reshape(-1, 3)]
+    for m in np.unique(n):
+        i, j = np.meshgrid(np.arange(m + 1), np.arange(m + 1), indexing="ij")
+        keep = i + j <= m
+        u, w = i[keep] / m, j[keep] / m
+        t = tri[n == m]
+        pts = t[:, None, 0] + u[None, :, None] * (t[:, None, 1] - t[:, None, 0])
+        pts += w[None, :, None] * (t[:, None, 2] - t[:, None, 0])
+        out.append(pts.reshape(-1, 3))
+    return np.concatenate(out)
+
+
 def voxelise_solid(mesh: trimesh.Trimesh, lat: Lattice, layers: int, pad: int) -> Block | None:
     """The structure's lattice points, thickened to `layers`; None if outside the domain."""
     lo, hi = _window(mesh, lat, pad)
@@ -85,8 +102,9 @@ def voxelise_solid(mesh: trimesh.Trimesh, lat: Lattice, layers: int, pad: int) -
         return None
     xs, ys, zs = (lat.axis(a)[lo[a] : hi[a]] for a in range(3))
     mask = inside_solid(mesh.vertices, mesh.faces, xs, ys, zs)
-    # Surface cells: subdivide until edges are under dx/2 so every crossed cell holds a vertex.
-    v, _ = trimesh.remesh.subdivide_to_size(mesh.vertices, mesh.faces, max_edge=lat.dx / 2)
+    # Surface cells: sample every face densely (spacing under dx/2) so every crossed cell
+    # holds a sample.
+    v = surface_samples(mesh.vertices, mesh.faces, lat.dx / 2)
     idx = np.floor((v - np.asarray(lat.origin)) / lat.dx).astype(int) - np.asarray(lo)
     ok = np.all((idx >= 0) & (idx < np.asarray(mask.shape)), axis=1)
     mask[idx[ok, 0], idx[ok, 1], idx[ok, 2]] = True
