@@ -93,7 +93,14 @@ def _duration(seconds: float | None) -> str:
     return f"{s // 3600} h {(s % 3600) // 60:02d} min"
 
 
+def _percent(fraction: float) -> str:
+    """0.123 -> "12.3", 1.0 -> "100": the same text runup.js writes, so a bar's
+    aria-valuenow reads the same whether the server or the script set it."""
+    return f"{round(100.0 * fraction, 1):g}"
+
+
 _env.filters["num"] = _number
+_env.filters["percent"] = _percent
 _env.filters["duration"] = _duration
 
 

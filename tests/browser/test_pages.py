@@ -169,7 +169,7 @@ def test_results_page_in_browser(browser, tmp_path: Path) -> None:  # noqa: ANN0
         page, errors = _page(browser, tmp_path)
         page.goto(server.url + "/")
         bar = page.locator(f'.bar[data-job="{job_id}"]')
-        assert bar.get_attribute("aria-valuenow") == "100.0"
+        assert bar.get_attribute("aria-valuenow") == "100"
         page.click(f'a[href="/jobs/{job_id}"]')
         page.wait_for_url(f"**/jobs/{job_id}")
         imgs = _images_loaded(page)
@@ -179,6 +179,47 @@ def test_results_page_in_browser(browser, tmp_path: Path) -> None:  # noqa: ANN0
         _download_h5(page, tmp_path)
         assert not errors, errors
     finally:
+        server.stop()
+
+
+def test_live_progress_of_many_jobs(browser, tmp_path: Path) -> None:  # noqa: ANN001
+    """Six running jobs on one list: more than a browser's connection budget for event
+    streams, so some stream and the rest are polled; every bar must follow its job."""
+    from tests.browser.fixtures import SCENE
+    from worker import leases
+    from worker.schema import SUCCEEDED
+    from worker.store import JobStore
+
+    data = tmp_path / "data"
+    server = Server(data, workers=0)
+    store = JobStore.from_url(f"sqlite:///{(data / 'runup.db').resolve()}")
+    try:
+        claims = []
+        for k in range(6):
+            store.create_job(json.dumps(SCENE), name=f"live {k}", duration=2.0)
+            claim = leases.claim_next(store.engine, f"slot-{k}", 60.0)
+            leases.heartbeat(store.engine, claim, 60.0, sim_time=0.2, step=1, eta_s=10.0)
+            claims.append(claim)
+        page, errors = _page(browser, tmp_path)
+        page.goto(server.url + "/")
+        bars = page.locator("#jobs .bar")
+        assert bars.count() == 6
+        for claim in claims:
+            leases.heartbeat(store.engine, claim, 60.0, sim_time=1.0, step=5, eta_s=5.0)
+        for claim in claims:
+            page.wait_for_selector(
+                f'.bar[data-job="{claim.job_id}"][aria-valuenow="50"]', timeout=15_000
+            )
+        for claim in claims:
+            assert leases.finish(store.engine, claim, SUCCEEDED)
+        for claim in claims:
+            page.wait_for_selector(
+                f'tr[data-job="{claim.job_id}"] .state-succeeded', timeout=15_000
+            )
+            assert page.get_attribute(f'.bar[data-job="{claim.job_id}"]', "aria-valuenow") == "100"
+        assert not errors, errors
+    finally:
+        store.dispose()
         server.stop()
 
 
@@ -203,7 +244,7 @@ def test_submit_follow_and_download(browser, tmp_path: Path) -> None:  # noqa: A
             if state in ("failed", "cancelled"):
                 job = httpx.get(f"{server.url}/v1/jobs/{job_id}").json()
                 pytest.fail(f"the job {state}: {job.get('error')}\n{server.logs()}")
-            if state == "succeeded" and seen[-1] == 100.0:
+            if state == "succeeded" and seen[-1] == 100:
                 break
             time.sleep(0.25)
         else:

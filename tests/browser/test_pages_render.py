@@ -40,7 +40,7 @@ def test_job_list_and_form(client: TestClient) -> None:
     bars = re.findall(
         r'role="progressbar"[^>]*aria-valuenow="([\d.]+)"[^>]*data-job="(\w+)"', html, re.S
     )
-    assert ("100.0", done) in bars and ("0.0", queued["id"]) in bars
+    assert ("100", done) in bars and ("0", queued["id"]) in bars
     assert 'id="submit-form"' in html and "dam break 2-D" in html
     # no external resources: every src/href is local
     for url in re.findall(r'(?:src|href)="([^"]+)"', html):
@@ -78,6 +78,6 @@ def test_running_job_page_follows_progress(client: TestClient) -> None:
     assert claim is not None
     leases.heartbeat(store.engine, claim, 30.0, sim_time=0.5, step=10, eta_s=90.0)
     html = client.get(f"/jobs/{job['id']}").text
-    assert 'aria-valuenow="25.0"' in html and 'id="cancel"' in html
+    assert 'aria-valuenow="25"' in html and 'id="cancel"' in html
     assert "1 min 30 s" in html
     assert "Downloads" not in html
