@@ -184,6 +184,18 @@ def _sea(fluid: np.ndarray, ka_min: int, hf: HeightField, ka: np.ndarray) -> np.
     return fluid & (labels == labels[i, j])[:, :, None]
 
 
+def _check_scene(scene: Scene) -> None:
+    if scene.dimensions != 3:
+        raise SceneError("dimensions", "a terrain scene is 3-D (dimensions = 3)")
+    top = scene.domain.max[2]
+    if scene.still_water_level is not None and scene.still_water_level > top:
+        raise SceneError(
+            "still_water_level",
+            f"{scene.still_water_level:g} is above the domain top z = {top:g}: the water would "
+            "fill the box to its lid; raise domain.max[2]",
+        )
+
+
 def build_terrain_model(
     scene: Scene,
     *,
@@ -199,6 +211,7 @@ def build_terrain_model(
     if scene.terrain is None or scene.still_water_level is None:
         raise SceneError("terrain", "the scene has no terrain")
     t0 = time.perf_counter()
+    _check_scene(scene)
     lat = scene_lattice(scene)
     nx, ny, nz = lat.shape
     zs = lat.zs
@@ -294,6 +307,7 @@ def estimate_terrain_particles(
     coarser sample of columns. Structure particles are not counted."""
     if scene.terrain is None or scene.still_water_level is None:
         return 0, 0
+    _check_scene(scene)
     lat = scene_lattice(scene)
     nx, ny, nz = lat.shape
     if lat.columns <= _EXACT_ESTIMATE_COLUMNS:
@@ -318,4 +332,3 @@ def estimate_terrain_particles(
     inside = (z > scene.domain.min[2]) & (z < scene.domain.max[2])
     n_wall = float(np.where(inside, layers, 0).sum()) * scale
     return int(n_fluid), int(n_wall)
-

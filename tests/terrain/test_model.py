@@ -175,3 +175,39 @@ def test_terrain_not_covering_domain_is_refused(tmp_path: Path) -> None:
     )
     with pytest.raises(TerrainError, match="does not cover the domain"):
         build_terrain_model(_scene(stl, 1.0, 0.2, [0, 0, -1], [4, 4, 3]))
+
+
+def test_closed_terrain_block_uses_its_top(tmp_path: Path) -> None:
+    # Some tools export terrain as a closed block (top surface, sides, flat bottom).
+    stl = write_binary_stl(tmp_path / "block.stl", box_triangles([-1, -1, -5], [5, 5, 0.2]))
+    model = build_terrain_model(_scene(stl, 1.0, 0.1, [0, 0, -1], [4, 4, 1.5]))
+    np.testing.assert_allclose(model.height.z, 0.2, atol=1e-6)
+    assert len(model.fluid) == 40 * 40 * 8  # levels 0.25 .. 0.95
+
+
+def test_no_fluid_inside_a_building(tmp_path: Path) -> None:
+    dx = 0.1
+    ground = write_binary_stl(
+        tmp_path / "g.stl",
+        heightfield_triangles(lambda x, y: -0.5 + 0.02 * x + 0 * y, -1, 5, -1, 5, 4),
+    )
+    house = write_binary_stl(
+        tmp_path / "house.stl", box_triangles([1.23, 1.07, -0.6], [2.41, 2.66, 0.8])
+    )
+    model = build_terrain_model(
+        _scene(ground, 0.2, dx, [0, 0, -1], [4, 4, 1.0], [("house", house)])
+    )
+    f = model.fluid
+    inside = (f[:, 0] > 1.23) & (f[:, 0] < 2.41) & (f[:, 1] > 1.07) & (f[:, 1] < 2.66)
+    assert not inside.any()
+    h = model.structure_walls["house"]
+    assert h[:, 2].max() > 0.7 and len(h) > 0
+    _check_full_support(model, 3)
+
+
+def test_water_above_the_domain_top_is_refused(tmp_path: Path) -> None:
+    stl = write_binary_stl(
+        tmp_path / "p.stl", heightfield_triangles(lambda x, y: 0 * x, -1, 5, -1, 5, 2)
+    )
+    with pytest.raises(SceneError, match="above the domain top"):
+        build_terrain_model(_scene(stl, 2.0, 0.2, [0, 0, -1], [4, 4, 1.0]))
