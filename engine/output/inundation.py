@@ -201,7 +201,8 @@ class InundationGrid:
         )
 
     def write(self, h5file: h5py.File | h5py.Group | str | Path) -> None:
-        """Store the grids in `/inundation/` (replacing an existing group)."""
+        """Store the grids in `/inundation/` (replacing an existing group). Also the way to
+        checkpoint the accumulator: `InundationGrid.read` of the same group resumes it."""
         if isinstance(h5file, str | Path):
             with h5py.File(h5file, "a") as f:
                 self.write(f)
@@ -221,6 +222,8 @@ class InundationGrid:
         g.attrs["spacing"] = self.spacing
         g.attrs["origin"] = np.array([self.xmin, self.ymin])
         g.attrs["updates"] = self.updates
+        if self.last_time is not None:
+            g.attrs["last_time"] = self.last_time
         g["x"].attrs["units"] = g["y"].attrs["units"] = "m"
         g["max_depth"].attrs["units"] = "m"
         g["max_speed"].attrs["units"] = "m/s"
@@ -257,6 +260,8 @@ class InundationGrid:
         grid.arrival_time = g["arrival_time"][()]
         grid.max_momentum_flux = g["max_momentum_flux"][()]
         grid.updates = int(g.attrs.get("updates", 0))
+        if "last_time" in g.attrs:
+            grid.last_time = float(g.attrs["last_time"])
         return grid
 
     def export_geotiff(self, path: str | Path, crs: Any = None) -> Path:

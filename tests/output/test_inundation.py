@@ -173,3 +173,23 @@ def test_crs_from_sidecar(tmp_path: Path) -> None:
     (tmp_path / "coast.meta.json").write_text(json.dumps({"crs": "EPSG:6677", "cell": 5}))
     assert crs_from_sidecar(stl) == "EPSG:6677"
     assert crs_from_sidecar(None) is None
+
+
+def test_checkpoint_resume_equals_uninterrupted(tmp_path: Path) -> None:
+    c, h, x0, length = 1.5, 0.6, 0.5, 0.6
+    times = np.arange(0.0, 2.0 + 1e-9, 0.1)
+    whole = InundationGrid(0.0, 5.0, 0.0, 0.5, 0.1, 0.0, crs="EPSG:32654")
+    first = InundationGrid(0.0, 5.0, 0.0, 0.5, 0.1, 0.0, crs="EPSG:32654")
+    for t in times:
+        whole.update(t, *front(t, c, h, x0, length), DX)
+    for t in times[:10]:
+        first.update(t, *front(t, c, h, x0, length), DX)
+    ckpt = tmp_path / "checkpoint.h5"
+    first.write(ckpt)
+    resumed = InundationGrid.read(ckpt)
+    assert resumed.last_time == pytest.approx(times[9]) and resumed.crs == "EPSG:32654"
+    for t in times[10:]:
+        resumed.update(t, *front(t, c, h, x0, length), DX)
+    for name in ("max_depth", "max_speed", "max_momentum_flux", "arrival_time", "terrain"):
+        np.testing.assert_array_equal(getattr(resumed, name), getattr(whole, name), name)
+    assert resumed.updates == whole.updates
