@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-_CHUNK = 2_000_000  # (triangle, column) pairs per numpy pass: bounded memory (~200 MB peak)
+_CHUNK = 1_000_000  # (triangle, column) pairs per numpy pass: bounded memory (~150 MB peak)
 
 
 def _axis(values: np.ndarray) -> tuple[float, float, int]:
