@@ -104,21 +104,41 @@ _env.filters["percent"] = _percent
 _env.filters["duration"] = _duration
 
 
+_NUMBER_LIST = re.compile(r"\[\s+([-+\d.eE,\s]+?)\s+\]")
+
+
+def pretty_json(obj: Any) -> str:
+    """Indented JSON with short number lists kept on one line ("min": [0.0, 0.0])."""
+    text = json.dumps(obj, indent=2)
+    return _NUMBER_LIST.sub(
+        lambda m: "[" + ", ".join(v.strip() for v in m[1].split(",")) + "]", text
+    )
+
+
 def _render(name: str, status: int = 200, **ctx: Any) -> HTMLResponse:
     html = _env.get_template(name).render(**ctx)
     return HTMLResponse(html, status_code=status)
 
 
-def _examples() -> list[dict[str, Any]]:
-    """Scenes from examples/ that need no uploaded terrain, for the form's picker."""
+def _examples(settings: Any) -> list[dict[str, Any]]:
+    """Scenes for the form's picker: the demo scene `serve` preloaded (its terrains already
+    uploaded, so the API accepts it), then examples/ scenes that need no terrain file (the API
+    refuses server paths)."""
     out = []
+    try:
+        from service.demo import load_demo_scene
+
+        demo = load_demo_scene(settings)
+    except (ImportError, OSError, ValueError):
+        demo = None
+    if isinstance(demo, dict):
+        out.append({"file": "demo", "name": str(demo.get("name", "demo")), "data": demo})
     for p in sorted(EXAMPLES.glob("*.json")) if EXAMPLES.is_dir() else []:
         try:
-            text = p.read_text()
-            data = json.loads(text)
+            data = json.loads(p.read_text())
         except (OSError, ValueError):
             continue
-        if isinstance(data, dict) and "dimensions" in data:
+        if isinstance(data, dict) and "dimensions" in data and not data.get("terrain"):
             out.append({"file": p.name, "name": str(data.get("name", p.stem)), "data": data})
     return out
 
@@ -132,8 +152,8 @@ def jobs_page(store: Store, settings: AppSettings, owner: Owner) -> HTMLResponse
         title="Runup: jobs",
         jobs=jobs,
         total=total,
-        default_scene=json.dumps(DEFAULT_SCENE, indent=2),
-        examples=_examples(),
+        default_scene=pretty_json(DEFAULT_SCENE),
+        examples=_examples(settings),
     )
 
 
@@ -237,7 +257,7 @@ def job_page(job_id: str, store: Store, settings: AppSettings, owner: Owner) -> 
         phases=_phases(report),
         scores=_scores(report, result) if row["state"] == SUCCEEDED else None,
         extras=extras,
-        scene_json=json.dumps(job.scene, indent=2) if job.scene else "",
+        scene_json=pretty_json(job.scene) if job.scene else "",
     )
 
 

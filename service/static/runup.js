@@ -161,6 +161,12 @@ function addRow(job) {
   if (empty) empty.hidden = true;
 }
 
+// Indented JSON with number lists on one line, as the server writes the default scene.
+function prettyJson(obj) {
+  return JSON.stringify(obj, null, 2).replace(/\[\s+([-+\d.eE,\s]+?)\s+\]/g,
+    (_, inner) => "[" + inner.split(",").map((v) => v.trim()).join(", ") + "]");
+}
+
 function setupSubmit() {
   const form = document.getElementById("submit-form");
   if (!form) return;
@@ -173,7 +179,7 @@ function setupSubmit() {
     const scenes = Array.from(document.querySelectorAll(".example-scene")).map((s) => s.textContent);
     picker.addEventListener("change", () => {
       textarea.value = picker.value === "" ? defaultText
-        : JSON.stringify(JSON.parse(scenes[Number(picker.value)]), null, 2);
+        : prettyJson(JSON.parse(scenes[Number(picker.value)]));
     });
   }
   form.addEventListener("submit", async (ev) => {
