@@ -6,8 +6,14 @@ Use it alone from Python:
     result = run(load_scene(open("scene.json").read()), out_dir="out")
 """
 
-from engine.errors import Cancelled, SceneError, SimulationError, TerrainError
-from engine.scene import Scene, load_scene
+import os
+
+# An OpenMP runtime left to busy-wait made 2-thread runs ~25x slower on shared vCPUs; must be
+# set before Numba's threading layer starts (see docs/performance.md).
+os.environ.setdefault("OMP_WAIT_POLICY", "passive")
+
+from engine.errors import Cancelled, SceneError, SimulationError, TerrainError  # noqa: E402
+from engine.scene import Scene, load_scene  # noqa: E402
 
 __version__ = "0.1.0"
 

@@ -1,0 +1,185 @@
+"""Cell-linked-list neighbour search (Numba, parallel, cached).
+
+Cells are cubes of side >= the kernel support 3h, so every neighbour of a particle lies in its
+own cell or one of the 3^d around it. The search returns a CSR list (row i = neighbours of i,
+self included) with the kernel factor F_ij = (1/r) dW/dr, and the summation density on the way.
+Particles are kept ordered by cell (see `cell_order`), so rows stream through memory.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba as nb
+import numpy as np
+
+from engine.kernel import kernel, kernel_f
+
+
+@dataclass(frozen=True)
+class CellGrid:
+    origin: np.ndarray  # (d,) lower corner
+    size: float  # cell side
+    shape: np.ndarray  # (d,) int64 cells per axis
+
+    @classmethod
+    def covering(cls, lo: np.ndarray, hi: np.ndarray, cell_size: float) -> CellGrid:
+        origin = np.asarray(lo, dtype=np.float64) - cell_size
+        extent = np.asarray(hi, dtype=np.float64) + cell_size - origin
+        shape = np.maximum(np.ceil(extent / cell_size).astype(np.int64), 1)
+        return cls(origin=origin, size=float(cell_size), shape=shape)
+
+    @property
+    def n_cells(self) -> int:
+        return int(np.prod(self.shape))
+
+
+@nb.njit(cache=True, parallel=True)
+def cell_index(pos: np.ndarray, origin: np.ndarray, size: float, shape: np.ndarray) -> np.ndarray:
+    """Linear cell index per particle (x fastest); positions outside are clamped to the border
+    cells, so a stray particle never indexes out of range."""
+    n, dim = pos.shape
+    out = np.empty(n, dtype=np.int64)
+    for i in nb.prange(n):
+        lin = 0
+        stride = 1
+        for a in range(dim):
+            c = int(np.floor((pos[i, a] - origin[a]) / size))
+            c = min(max(c, 0), shape[a] - 1)
+            lin += c * stride
+            stride *= shape[a]
+        out[i] = lin
+    return out
+
+
+@nb.njit(cache=True)
+def bin_particles(cells: np.ndarray, n_cells: int) -> tuple[np.ndarray, np.ndarray]:
+    """Counting sort: (cell_start (n_cells + 1), particles listed cell by cell). Stable."""
+    counts = np.zeros(n_cells + 1, dtype=np.int64)
+    for c in cells:
+        counts[c + 1] += 1
+    for k in range(n_cells):
+        counts[k + 1] += counts[k]
+    fill = counts[:-1].copy()
+    order = np.empty(cells.size, dtype=np.int64)
+    for i in range(cells.size):
+        c = cells[i]
+        order[fill[c]] = i
+        fill[c] += 1
+    return counts, order
+
+
+def cell_order(pos: np.ndarray, grid: CellGrid) -> np.ndarray:
+    """Permutation that sorts particles by cell (stable), for memory locality."""
+    cells = cell_index(pos, grid.origin, grid.size, grid.shape)
+    return bin_particles(cells, grid.n_cells)[1]
+
+
+@nb.njit(cache=True, inline="always")
+def _cell_coords(lin: int, shape: np.ndarray, out: np.ndarray) -> None:
+    for a in range(shape.size):
+        out[a] = lin % shape[a]
+        lin //= shape[a]
+
+
+@nb.njit(cache=True, parallel=True)
+def _count(pos, cells, cell_start, order, shape, radius2):
+    n, dim = pos.shape
+    counts = np.zeros(n, dtype=np.int64)
+    for i in nb.prange(n):
+        cc = np.empty(dim, dtype=np.int64)
+        _cell_coords(cells[i], shape, cc)
+        cnt = 0
+        for off in range(3**dim):
+            lin = 0
+            stride = 1
+            ok = True
+            o = off
+            for a in range(dim):
+                c = cc[a] + (o % 3) - 1
+                o //= 3
+                if c < 0 or c >= shape[a]:
+                    ok = False
+                    break
+                lin += c * stride
+                stride *= shape[a]
+            if not ok:
+                continue
+            for k in range(cell_start[lin], cell_start[lin + 1]):
+                j = order[k]
+                r2 = 0.0
+                for a in range(dim):
+                    d = pos[i, a] - pos[j, a]
+                    r2 += d * d
+                if r2 < radius2:
+                    cnt += 1
+        counts[i] = cnt
+    return counts
+
+
+@nb.njit(cache=True, parallel=True)
+def _fill(pos, cells, cell_start, order, shape, radius2, indptr, h, mass):
+    n, dim = pos.shape
+    nbr = np.empty(indptr[n], dtype=np.int32)
+    fij = np.empty(indptr[n], dtype=np.float64)
+    rho = np.empty(n, dtype=np.float64)
+    for i in nb.prange(n):
+        cc = np.empty(dim, dtype=np.int64)
+        _cell_coords(cells[i], shape, cc)
+        w = indptr[i]
+        dens = 0.0
+        for off in range(3**dim):
+            lin = 0
+            stride = 1
+            ok = True
+            o = off
+            for a in range(dim):
+                c = cc[a] + (o % 3) - 1
+                o //= 3
+                if c < 0 or c >= shape[a]:
+                    ok = False
+                    break
+                lin += c * stride
+                stride *= shape[a]
+            if not ok:
+                continue
+            for k in range(cell_start[lin], cell_start[lin + 1]):
+                j = order[k]
+                r2 = 0.0
+                for a in range(dim):
+                    d = pos[i, a] - pos[j, a]
+                    r2 += d * d
+                if r2 < radius2:
+                    r = np.sqrt(r2)
+                    nbr[w] = j
+                    fij[w] = kernel_f(r, h, dim)
+                    dens += mass * kernel(r, h, dim)
+                    w += 1
+        rho[i] = dens
+    return nbr, fij, rho
+
+
+@dataclass
+class Neighbours:
+    indptr: np.ndarray  # (n + 1,) int64
+    nbr: np.ndarray  # (nnz,) int32, self included
+    fij: np.ndarray  # (nnz,) (1/r) dW/dr
+    rho: np.ndarray  # (n,) summation density, sum_j m W_ij
+    cells: np.ndarray  # (n,) cell index of each particle
+
+    @property
+    def pairs(self) -> int:
+        return int(self.indptr[-1])
+
+
+def find_neighbours(pos: np.ndarray, grid: CellGrid, h: float, mass: float) -> Neighbours:
+    """All pairs closer than 3h, with kernel factors and summation density."""
+    radius2 = (3.0 * h) ** 2
+    assert grid.size >= 3.0 * h * (1 - 1e-12), "cells must be at least the kernel support"
+    cells = cell_index(pos, grid.origin, grid.size, grid.shape)
+    cell_start, order = bin_particles(cells, grid.n_cells)
+    counts = _count(pos, cells, cell_start, order, grid.shape, radius2)
+    indptr = np.zeros(pos.shape[0] + 1, dtype=np.int64)
+    np.cumsum(counts, out=indptr[1:])
+    nbr, fij, rho = _fill(pos, cells, cell_start, order, grid.shape, radius2, indptr, h, mass)
+    return Neighbours(indptr=indptr, nbr=nbr, fij=fij, rho=rho, cells=cells)

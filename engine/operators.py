@@ -1,0 +1,179 @@
+"""SPH operators as sums over a neighbour CSR list (method.md, "Operators").
+
+All use particle volumes V = m / rho0 (uniform mass): this keeps the Laplacian weights
+symmetric, so the assembled PPE matrix is symmetric (method.md), at the cost of a difference
+of order of the density error (< 1 %) against the 1/rho_i forms.
+Conventions: r_ij = x_i - x_j, grad_i W_ij = F_ij r_ij with F_ij = (1/r) dW/dr <= 0.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from engine.walls import mirror_jump
+
+
+@nb.njit(cache=True, inline="always")
+def laplacian_weight(fij: float, r2: float, volume: float, eta2: float) -> float:
+    """Morris weight c_ij >= 0 such that <lap f>_i = sum_j c_ij (f_j - f_i)."""
+    return -2.0 * volume * fij * r2 / (r2 + eta2)
+
+
+@nb.njit(cache=True, parallel=True)
+def vector_laplacian(pos, field, indptr, nbr, fij, volume, eta2):
+    """<lap u>_i for a vector field (viscous term)."""
+    n, dim = pos.shape
+    out = np.zeros((n, dim))
+    for i in nb.prange(n):
+        for k in range(indptr[i], indptr[i + 1]):
+            j = nbr[k]
+            if j == i:
+                continue
+            r2 = 0.0
+            for a in range(dim):
+                d = pos[i, a] - pos[j, a]
+                r2 += d * d
+            c = laplacian_weight(fij[k], r2, volume, eta2)
+            for a in range(dim):
+                out[i, a] += c * (field[j, a] - field[i, a])
+    return out
+
+
+@nb.njit(cache=True, parallel=True)
+def scalar_laplacian(pos, field, indptr, nbr, fij, volume, eta2):
+    """<lap f>_i for a scalar field (used by tests and diagnostics; the PPE assembles the
+    same weights into a matrix)."""
+    n, dim = pos.shape
+    out = np.zeros(n)
+    for i in nb.prange(n):
+        acc = 0.0
+        for k in range(indptr[i], indptr[i + 1]):
+            j = nbr[k]
+            if j == i:
+                continue
+            r2 = 0.0
+            for a in range(dim):
+                d = pos[i, a] - pos[j, a]
+                r2 += d * d
+            acc += laplacian_weight(fij[k], r2, volume, eta2) * (field[j] - field[i])
+        out[i] = acc
+    return out
+
+
+@nb.njit(cache=True, parallel=True)
+def divergence(pos, vel, indptr, nbr, fij, volume, is_fluid, wall_vel):
+    """<div u>_i = sum_j V (u_j - u_i) . grad_i W_ij over fluid neighbours j, plus the walls'
+    part -max(u^n_i . s_i, 0) with s_i = sum_walls V grad_i W_iw (it points into the walls),
+    where wall_vel = u^n (see engine.walls)."""
+    n, dim = pos.shape
+    out = np.zeros(n)
+    for i in nb.prange(n):
+        acc = 0.0
+        towards = 0.0
+        for k in range(indptr[i], indptr[i + 1]):
+            j = nbr[k]
+            f = fij[k]
+            if not is_fluid[j]:
+                for a in range(dim):
+                    towards += wall_vel[i, a] * f * (pos[i, a] - pos[j, a])
+                continue
+            for a in range(dim):
+                acc += (vel[j, a] - vel[i, a]) * f * (pos[i, a] - pos[j, a])
+        out[i] = volume * (acc - 2.0 * towards)
+    return out
+
+
+@nb.njit(cache=True, inline="always")
+def _solve_small(m, b, out, i):
+    """out[i] = m^{-1} b for a 2x2 or 3x3 matrix by Cramer's rule; b unchanged when m is
+    ill-conditioned (an isolated or splashing particle), falling back to the plain sum."""
+    dim = b.size
+    if dim == 2:
+        det = m[0, 0] * m[1, 1] - m[0, 1] * m[1, 0]
+        if det < 0.25:
+            out[i, 0], out[i, 1] = b[0], b[1]
+            return
+        out[i, 0] = (m[1, 1] * b[0] - m[0, 1] * b[1]) / det
+        out[i, 1] = (m[0, 0] * b[1] - m[1, 0] * b[0]) / det
+        return
+    c00 = m[1, 1] * m[2, 2] - m[1, 2] * m[2, 1]
+    c01 = m[1, 2] * m[2, 0] - m[1, 0] * m[2, 2]
+    c02 = m[1, 0] * m[2, 1] - m[1, 1] * m[2, 0]
+    det = m[0, 0] * c00 + m[0, 1] * c01 + m[0, 2] * c02
+    if det < 0.125:
+        for a in range(3):
+            out[i, a] = b[a]
+        return
+    c10 = m[0, 2] * m[2, 1] - m[0, 1] * m[2, 2]
+    c11 = m[0, 0] * m[2, 2] - m[0, 2] * m[2, 0]
+    c12 = m[0, 1] * m[2, 0] - m[0, 0] * m[2, 1]
+    c20 = m[0, 1] * m[1, 2] - m[0, 2] * m[1, 1]
+    c21 = m[0, 2] * m[1, 0] - m[0, 0] * m[1, 2]
+    c22 = m[0, 0] * m[1, 1] - m[0, 1] * m[1, 0]
+    out[i, 0] = (c00 * b[0] + c10 * b[1] + c20 * b[2]) / det
+    out[i, 1] = (c01 * b[0] + c11 * b[1] + c21 * b[2]) / det
+    out[i, 2] = (c02 * b[0] + c12 * b[1] + c22 * b[2]) / det
+
+
+@nb.njit(cache=True, parallel=True)
+def pressure_acceleration(pos, p, p_last, indptr, nbr, fij, volume, is_fluid, rho_g, rho0):
+    """-(1/rho0) <grad p>_i for fluid particles:
+        <grad p>_i = M_i^{-1} sum_j V (p_i + p_j - 2 p^n_i) grad_i W_ij,
+        M_i = -sum_j V F_ij r_ij (x) r_ij   (the identity under full support).
+    - For the new pressure p this is method.md's symmetric gradient, the negative adjoint of
+      engine.operators.divergence: the projection then cannot amplify any velocity (the
+      linearised step of a 2-D still tank has spectral radius 1.000; with the difference form
+      p_j - p_i it was 1.077 and the tank blew up after ~300 steps).
+    - The term -2 p^n_i sum_j V grad W uses the last pressure p^n, so it does not touch that
+      stability (it does not depend on p); it cancels the symmetric form's error 2 p_i sum_j V
+      grad W where the support is truncated. At the free surface that error lifted the top
+      layer of a still tank by 0.024 m/s per step.
+    - M_i^{-1} (the kernel-gradient correction of Khayyer, Gotoh & Shao 2008) restores the
+      full gradient on a truncated support: a free-surface particle would otherwise feel half
+      the pressure gradient and sink into the layer below.
+    Together the gradient of a still (hydrostatic) pressure is exact. Wall neighbours carry the
+    mirrored pressure of engine.walls; dry walls count as air. The corrector divides by rho0,
+    as the PPE does."""
+    n, dim = pos.shape
+    out = np.zeros((n, dim))
+    for i in nb.prange(n):
+        if not is_fluid[i]:
+            continue
+        m = np.zeros((dim, dim))
+        b = np.zeros(dim)
+        base = p[i] - 2.0 * p_last[i]
+        for k in range(indptr[i], indptr[i + 1]):
+            j = nbr[k]
+            if j == i:
+                continue
+            if is_fluid[j]:
+                pj = p[j]
+            else:
+                pj = p[i] + mirror_jump(pos, rho_g, i, j)
+                if pj < 0.0:
+                    continue  # a dry wall counts as air
+            f = fij[k]
+            s = volume * (base + pj) * f / rho0
+            for a in range(dim):
+                ra = pos[i, a] - pos[j, a]
+                b[a] -= s * ra
+                for c in range(dim):
+                    m[a, c] -= volume * f * ra * (pos[i, c] - pos[j, c])
+        _solve_small(m, b, out, i)
+    return out
+
+
+@nb.njit(cache=True, parallel=True)
+def gradient_difference(pos, f, indptr, nbr, fij, volume):
+    """Difference-form gradient sum_j V (f_j - f_i) grad_i W_ij (exact for linear fields with
+    full support); used for diagnostics and tests."""
+    n, dim = pos.shape
+    out = np.zeros((n, dim))
+    for i in nb.prange(n):
+        for k in range(indptr[i], indptr[i + 1]):
+            j = nbr[k]
+            s = volume * (f[j] - f[i]) * fij[k]
+            for a in range(dim):
+                out[i, a] += s * (pos[i, a] - pos[j, a])
+    return out

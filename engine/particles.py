@@ -1,0 +1,153 @@
+"""Initial particle model of a scene: fluid and wall particles on one lattice.
+
+The lattice is x = domain.min + (i + 1/2) dx on every axis. Wall particles fill
+`scene.wall_layers` layers outside every closed side of the domain box (so fluid next to a wall
+has full kernel support) and the inside of obstacle boxes; fluid fills the fluid boxes minus the
+obstacles. Terrain scenes add the terrain model's particles (engine.terrain).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from engine.errors import SceneError
+from engine.scene import SIDES, Box, Scene
+
+FLUID, WALL, STRUCTURE = 0, 1, 2
+DEFAULT_MAX_PARTICLES = 5_000_000
+
+
+@dataclass
+class ParticleSet:
+    position: np.ndarray  # (N, d)
+    kind: np.ndarray  # (N,) int8: FLUID, WALL, STRUCTURE
+
+    @property
+    def n_fluid(self) -> int:
+        return int(np.count_nonzero(self.kind == FLUID))
+
+
+def _axis_range(lo: float, hi: float, origin: float, dx: float) -> np.ndarray:
+    """Lattice indices i with origin + (i + 1/2) dx inside [lo, hi]; at least one index, so a
+    box thinner than dx still gets a layer of particles."""
+    first = int(np.ceil((lo - origin) / dx - 0.5 - 1e-9))
+    last = int(np.floor((hi - origin) / dx - 0.5 + 1e-9))
+    if last < first:
+        first = last = int(np.floor((0.5 * (lo + hi) - origin) / dx))
+    return np.arange(first, last + 1)
+
+
+def _box_count(box: Box, origin: np.ndarray, dx: float) -> int:
+    return int(
+        np.prod(
+            [_axis_range(lo, hi, o, dx).size for lo, hi, o in zip(box.min, box.max, origin)]
+        )
+    )
+
+
+def _lattice_points(box: Box, origin: np.ndarray, dx: float) -> np.ndarray:
+    axes = [origin[a] + (_axis_range(lo, hi, origin[a], dx) + 0.5) * dx
+            for a, (lo, hi) in enumerate(zip(box.min, box.max))]
+    grids = np.meshgrid(*axes, indexing="ij")
+    return np.stack([g.ravel() for g in grids], axis=1)
+
+
+def _inside_any(points: np.ndarray, boxes: list[Box]) -> np.ndarray:
+    inside = np.zeros(points.shape[0], dtype=bool)
+    for box in boxes:
+        lo, hi = np.asarray(box.min), np.asarray(box.max)
+        inside |= np.all((points >= lo) & (points <= hi), axis=1)
+    return inside
+
+
+def _wall_shell(scene: Scene) -> np.ndarray:
+    """Wall particles outside the closed sides of the domain box."""
+    d, dx, layers = scene.dimensions, scene.dx, scene.wall_layers
+    lo, hi = np.asarray(scene.domain.min), np.asarray(scene.domain.max)
+    n = np.rint((hi - lo) / dx).astype(int)
+    axes = [lo[a] + (np.arange(-layers, n[a] + layers) + 0.5) * dx for a in range(d)]
+    grids = np.meshgrid(*axes, indexing="ij")
+    pts = np.stack([g.ravel() for g in grids], axis=1)
+    below, above = pts < lo, pts > hi
+    outside_closed = np.zeros(pts.shape[0], dtype=bool)
+    outside_open = np.zeros(pts.shape[0], dtype=bool)
+    for a in range(d):
+        for sign, mask in (("-", below[:, a]), ("+", above[:, a])):
+            side = f"{sign}{'xyz'[a]}"
+            if side in scene.domain.open_sides:
+                outside_open |= mask
+            else:
+                outside_closed |= mask
+    return pts[outside_closed & ~outside_open]
+
+
+def estimate_particle_count(scene: Scene) -> int:
+    """Particle count of the scene's model, computed without allocating it."""
+    d, dx, layers = scene.dimensions, scene.dx, scene.wall_layers
+    origin = np.asarray(scene.domain.min)
+    n = np.maximum(np.rint(np.asarray(scene.domain.size) / dx), 1)
+    n_fluid = sum(_box_count(b, origin, dx) for b in scene.fluid.boxes)
+    n_obstacle = sum(_box_count(b, origin, dx) for b in scene.obstacles.boxes)
+    closed = [s for s in SIDES[: 2 * d] if s not in scene.domain.open_sides]
+    shell = float(np.prod(n + 2 * layers) - np.prod(n)) * len(closed) / (2 * d)
+    total = n_fluid + n_obstacle + int(shell)
+    if scene.terrain is not None:
+        from engine.terrain.model import estimate_terrain_particles
+
+        tf, tw = estimate_terrain_particles(scene)
+        total += tf + tw
+    return total
+
+
+def check_size(scene: Scene, max_particles: int | None) -> int:
+    limit = DEFAULT_MAX_PARTICLES if max_particles is None else max_particles
+    count = estimate_particle_count(scene)
+    if count > limit:
+        raise SceneError(
+            "dx", f"the scene needs about {count:,} particles, over the limit of {limit:,}; "
+            "increase dx or shrink the domain"
+        )
+    return count
+
+
+def build_particles(scene: Scene, max_particles: int | None = None) -> ParticleSet:
+    """The scene's initial particles, refused with a SceneError if there are too many or none."""
+    check_size(scene, max_particles)
+    origin = np.asarray(scene.domain.min, dtype=np.float64)
+    dx = scene.dx
+    obstacles = scene.obstacles.boxes
+    parts, kinds = [], []
+    for box in scene.fluid.boxes:
+        pts = _lattice_points(box, origin, dx)
+        pts = pts[~_inside_any(pts, obstacles)]
+        parts.append(pts)
+        kinds.append(np.full(len(pts), FLUID, dtype=np.int8))
+    if scene.terrain is not None:
+        from engine.terrain.model import build_terrain_model
+
+        model = build_terrain_model(scene)
+        parts += [model.fluid, model.wall]
+        kinds += [np.full(len(model.fluid), FLUID, np.int8), np.full(len(model.wall), WALL, np.int8)]
+        for walls in model.structure_walls.values():
+            parts.append(walls)
+            kinds.append(np.full(len(walls), STRUCTURE, dtype=np.int8))
+    for box in obstacles:
+        pts = _lattice_points(box, origin, dx)
+        parts.append(pts)
+        kinds.append(np.full(len(pts), WALL, dtype=np.int8))
+    shell = _wall_shell(scene)
+    parts.append(shell)
+    kinds.append(np.full(len(shell), WALL, dtype=np.int8))
+    position = np.concatenate(parts).astype(np.float64)
+    kind = np.concatenate(kinds)
+    # Several fluid boxes may overlap: keep one particle per lattice site.
+    key = np.rint((position - origin) / dx - 0.5).astype(np.int64)
+    _, first = np.unique(key, axis=0, return_index=True)
+    first.sort()
+    position, kind = position[first], kind[first]
+    if not np.any(kind == FLUID):
+        raise SceneError("fluid", "no fluid particles were created (fluid boxes lie inside "
+                         "obstacles or are empty at this dx)")
+    return ParticleSet(position=position, kind=kind)

@@ -1,0 +1,1 @@
+"""The pressure Poisson equation: assembly (assemble.py) and solvers (solve.py)."""

@@ -1,0 +1,101 @@
+"""Assemble the PPE  <lap p>_i = s_i  as a symmetric positive-definite sparse system A p = b.
+
+Rows follow the neighbour CSR list, so the matrix has its pattern (self included). With the
+Morris weights c_ij >= 0 (engine.operators.laplacian_weight), for a fluid unknown i:
+    A_ii = sum_{j fluid} c_ij,  A_ij = -c_ij (j an unknown),
+    b_i = -s_i + sum_{j Dirichlet} c_ij p_j + sum_{w wall} c_iw (p_w - p_i) - rho0 g . m_i
+- Free-surface particles are Dirichlet with a given pressure p_j (identity row, value moved to
+  b), which keeps A symmetric.
+- Wall particles are not unknowns: the pressure difference between a wall particle and the
+  fluid particle looking at it is prescribed by the wall condition (engine.walls.mirror_jump),
+  so the wall terms of the Laplacian are known and go to b.
+- m_i = sum_j c_ij (x_j - x_i) is the first moment of the weights: zero under full support,
+  not so in the rows next to the free surface, where the truncated Morris Laplacian of a linear
+  field is not zero. Subtracting m_i . grad p with the hydrostatic estimate grad p = rho0 g makes
+  those rows exact for hydrostatic pressure (without it the still tank's surface does not stay
+  still); where the flow is not hydrostatic the truncation error is reduced to that of the
+  non-hydrostatic part.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+import scipy.sparse as sp
+
+from engine.operators import laplacian_weight
+from engine.walls import mirror_jump
+
+UNKNOWN, DIRICHLET, WALL = 0, 1, 2
+
+
+@nb.njit(cache=True, parallel=True)
+def _system(pos, indptr, nbr, fij, role, source, p_fixed, rho_g, p_prev, volume, eta2):
+    n, dim = pos.shape
+    data = np.zeros(indptr[n])
+    rhs = np.zeros(n)
+    for i in nb.prange(n):
+        diag_k = -1
+        diag = 0.0
+        extra = 0.0
+        moment = np.zeros(dim)
+        for k in range(indptr[i], indptr[i + 1]):
+            j = nbr[k]
+            if j == i:
+                diag_k = k
+                continue
+            if role[i] != UNKNOWN:
+                continue
+            r2 = 0.0
+            for a in range(dim):
+                d = pos[i, a] - pos[j, a]
+                r2 += d * d
+            c = laplacian_weight(fij[k], r2, volume, eta2)
+            if role[j] == WALL:
+                jump = mirror_jump(pos, rho_g, i, j)
+                if p_prev[i] + jump < 0.0:
+                    continue  # a dry wall (above the water seen from i) counts as air
+                extra += c * jump
+            for a in range(dim):
+                moment[a] += c * (pos[j, a] - pos[i, a])
+            if role[j] == WALL:
+                continue
+            diag += c
+            if role[j] == UNKNOWN:
+                data[k] = -c
+            else:
+                extra += c * p_fixed[j]
+        if role[i] == UNKNOWN and diag == 0.0:
+            # No fluid neighbour at all (a lone particle among walls): p = 0, like a splash.
+            data[diag_k] = 1.0
+        elif role[i] == UNKNOWN:
+            data[diag_k] = diag
+            for a in range(dim):
+                extra -= rho_g[a] * moment[a]
+            rhs[i] = -source[i] + extra
+        else:
+            data[diag_k] = 1.0
+            rhs[i] = p_fixed[i]
+    return data, rhs
+
+
+def assemble(
+    pos: np.ndarray,
+    indptr: np.ndarray,
+    nbr: np.ndarray,
+    fij: np.ndarray,
+    source: np.ndarray,
+    role: np.ndarray,
+    p_fixed: np.ndarray,
+    rho_g: np.ndarray,
+    p_prev: np.ndarray,
+    volume: float,
+    eta2: float,
+) -> tuple[sp.csr_matrix, np.ndarray]:
+    """A (CSR, symmetric positive definite when every connected body of fluid touches a free
+    surface) and b for the PPE with the given source s_i. p_fixed holds the Dirichlet values
+    (read where role == DIRICHLET)."""
+    n = pos.shape[0]
+    data, rhs = _system(pos, indptr, nbr, fij, role, source, p_fixed, rho_g, p_prev, volume,
+                        eta2)
+    return sp.csr_matrix((data, nbr, indptr), shape=(n, n)), rhs

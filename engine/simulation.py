@@ -1,0 +1,263 @@
+"""The ISPH time step (method.md "One time step"), on the particles that take part in it.
+
+Choices where method.md leaves one open, with the standard ISPH reason:
+- All operators of a step are evaluated at x^n with one neighbour search (Cummins & Rudman
+  1999; the second search at x* of Shao & Lo 2003 would double the search cost for a change of
+  order dt |u| / h in the weights).
+- The relaxed source uses <rho^n> as the seed's eq. (27) does.
+- Walls are dummy particles with a mirrored pressure that imposes the projection's Neumann
+  condition (engine.walls); only fluid particles are PPE unknowns.
+- Free surface: engine.free_surface (detection and Dirichlet value).
+- Corrector: x^{n+1} = x^n + dt u^{n+1} (symplectic Euler).
+"""
+
+from __future__ import annotations
+
+import time
+from collections import defaultdict
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from engine import active, free_surface, shifting
+from engine.kernel import kernel
+from engine.neighbours import CellGrid, cell_index, find_neighbours
+from engine.operators import divergence, pressure_acceleration, vector_laplacian
+from engine.particles import FLUID, ParticleSet
+from engine.ppe.assemble import DIRICHLET, UNKNOWN, WALL, assemble
+from engine.ppe.solve import PressureSolver
+from engine.scene import Scene
+from engine.timestep import choose_dt
+
+DIAGNOSTICS = (
+    "time",
+    "dt",
+    "ppe_iterations",
+    "ppe_residual",
+    "density_error_max",
+    "density_error_mean",
+    "kinetic_energy",
+    "max_speed",
+    "n_fluid",
+    "n_free_surface",
+    "n_active",
+    "n_outside",
+)
+
+
+@dataclass
+class State:
+    position: np.ndarray
+    velocity: np.ndarray
+    pressure: np.ndarray
+    kind: np.ndarray
+    time: float = 0.0
+    step: int = 0
+    max_accel: float = 0.0
+
+    @classmethod
+    def at_rest(cls, particles: ParticleSet) -> State:
+        n, d = particles.position.shape
+        return cls(
+            position=particles.position.copy(),
+            velocity=np.zeros((n, d)),
+            pressure=np.zeros(n),
+            kind=particles.kind.copy(),
+        )
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {
+            "position": self.position,
+            "velocity": self.velocity,
+            "pressure": self.pressure,
+            "kind": self.kind,
+        }
+
+    def permute(self, order: np.ndarray) -> None:
+        self.position = self.position[order]
+        self.velocity = self.velocity[order]
+        self.pressure = self.pressure[order]
+        self.kind = self.kind[order]
+
+
+@dataclass
+class StepRecord:
+    values: dict[str, float]
+    phases: dict[str, float]
+    cfl_violated: bool
+
+
+@dataclass
+class Simulation:
+    scene: Scene
+    state: State
+    alpha: float
+    solver: PressureSolver = field(init=False)
+
+    def __post_init__(self) -> None:
+        sc = self.scene
+        self.dim = sc.dimensions
+        self.h = sc.h
+        self.rho0 = sc.rho0
+        self.volume = sc.dx**self.dim
+        self.mass = self.rho0 * self.volume
+        self.eta2 = 0.01 * self.h * self.h
+        self.rho_lattice = lattice_density(self.dim, sc.dx, self.h, self.rho0)
+        self.gravity = np.asarray(sc.gravity_vector, dtype=np.float64)
+        self.rho_g = self.rho0 * self.gravity
+        self.nu = sc.nu
+        self.beta = sc.free_surface.beta
+        margin = (sc.wall_layers + 1) * sc.dx
+        self.lo = np.asarray(sc.domain.min, dtype=np.float64)
+        self.hi = np.asarray(sc.domain.max, dtype=np.float64)
+        self.grid = CellGrid.covering(self.lo - margin, self.hi + margin, sc.support)
+        self.solver = PressureSolver(sc.solver.method, sc.solver.rtol, sc.solver.maxiter)
+        if self.state.max_accel == 0.0:
+            self.state.max_accel = float(np.linalg.norm(self.gravity))
+        self._cold = not np.any(self.state.pressure)
+        self.rebuild()
+
+    # ---- ordering and the active set -------------------------------------------------------
+    def rebuild(self) -> None:
+        """Re-order particles by cell with the active ones first, and fix the active set."""
+        st, grid = self.state, self.grid
+        cells = cell_index(st.position, grid.origin, grid.size, grid.shape)
+        fluid_cells = active.occupied_cells(cells[st.kind == FLUID], grid.n_cells)
+        near = active.dilate_cells(fluid_cells, grid.shape, 2)
+        self._trigger = active.dilate_cells(fluid_cells, grid.shape, 1)
+        is_active = (st.kind == FLUID) | near[cells]
+        # Stable sort by (inactive, cell): active particles first, each block in cell order.
+        key = np.where(is_active, cells, cells + grid.n_cells)
+        order = np.argsort(key, kind="stable")
+        st.permute(order)
+        self.n_active = int(np.count_nonzero(is_active))
+        self.solver.invalidate()
+
+    def _needs_rebuild(self, cells: np.ndarray, is_fluid: np.ndarray) -> bool:
+        return not bool(np.all(self._trigger[cells[is_fluid]]))
+
+    # ---- one step --------------------------------------------------------------------------
+    def step(self, dt_cap: float = np.inf) -> StepRecord:
+        st, sc = self.state, self.scene
+        phases: dict[str, float] = defaultdict(float)
+        tic = time.perf_counter()
+
+        n = self.n_active
+        pos = st.position[:n]
+        cells = cell_index(pos, self.grid.origin, self.grid.size, self.grid.shape)
+        is_fluid = st.kind[:n] == FLUID
+        if self._needs_rebuild(cells, is_fluid):
+            self.rebuild()
+            n = self.n_active
+            pos = st.position[:n]
+            is_fluid = st.kind[:n] == FLUID
+        nbrs = find_neighbours(pos, self.grid, self.h, self.mass)
+        rho = nbrs.rho
+        tic = _lap(phases, "neighbours", tic)
+
+        vel = st.velocity[:n]
+        speed = np.sqrt(np.einsum("ij,ij->i", vel, vel))
+        choice = choose_dt(sc, float(speed.max(initial=0.0)), st.max_accel)
+        dt = min(choice.dt, dt_cap)
+
+        # Predictor: u* = u + dt (nu lap u + g) on fluid; walls rest.
+        ustar = vel.copy()
+        ustar[is_fluid] += dt * self.gravity
+        tic = _lap(phases, "sums", tic)
+        if self.nu > 0.0:  # the viscosity effect: no kernel launched when it is off
+            lap_u = vector_laplacian(pos, vel, nbrs.indptr, nbrs.nbr, nbrs.fij, self.volume,
+                                     self.eta2)
+            ustar[is_fluid] += dt * self.nu * lap_u[is_fluid]
+            tic = _lap(phases, "viscosity", tic)
+
+        div = divergence(pos, ustar, nbrs.indptr, nbrs.nbr, nbrs.fij, self.volume, is_fluid, vel)
+        source = (self.rho0 / dt) * div
+        free = free_surface.detect(rho, is_fluid, self.beta, self.rho0)
+        near_surface = active.any_neighbour(nbrs.indptr, nbrs.nbr, free)
+        # Density-invariance part, where the summation density means something: not next to
+        # the free surface (truncated support), and measured against the lattice at rest.
+        dense = is_fluid & ~near_surface
+        source[dense] += self.alpha * (self.rho_lattice - rho[dense]) / (dt * dt)
+        role = np.full(n, UNKNOWN, dtype=np.int8)
+        role[free] = DIRICHLET
+        role[~is_fluid] = WALL
+        tic = _lap(phases, "sums", tic)
+
+        # The wet/dry test of walls needs a pressure: the last one, or, on a first step from
+        # rest, that of a first solve.
+        p = st.pressure[:n].copy()
+        for _ in range(2 if self._cold else 1):
+            p_last = p
+            p_fixed = free_surface.surface_pressure(pos, is_fluid, free, nbrs.indptr, nbrs.nbr,
+                                                    nbrs.fij, self.rho_g, sc.dx, p)
+            matrix, rhs = assemble(pos, nbrs.indptr, nbrs.nbr, nbrs.fij, source, role, p_fixed,
+                                   self.rho_g, p, self.volume, self.eta2)
+            tic = _lap(phases, "ppe_assembly", tic)
+            x0 = np.where(role == UNKNOWN, p, p_fixed)
+            p, stats = self.solver.solve(matrix, rhs, x0)
+            p[role == DIRICHLET] = p_fixed[role == DIRICHLET]
+            p[role == WALL] = 0.0
+            tic = _lap(phases, "ppe_solve", tic)
+        self._cold = False
+
+        acc = pressure_acceleration(pos, p, p_last, nbrs.indptr, nbrs.nbr, nbrs.fij, self.volume,
+                                    is_fluid, self.rho_g, self.rho0)
+        tic = _lap(phases, "sums", tic)
+
+        new_vel = np.where(is_fluid[:, None], ustar + dt * acc, 0.0)
+        shift = shifting.shift_vectors(pos, new_vel, is_fluid, near_surface, nbrs.indptr,
+                                       nbrs.nbr, nbrs.fij, self.volume, self.h, sc.dx, dt)
+        tic = _lap(phases, "shifting", tic)
+        accel = (new_vel[is_fluid] - vel[is_fluid]) / dt
+        st.max_accel = float(np.sqrt(np.einsum("ij,ij->i", accel, accel)).max(initial=0.0))
+        st.velocity[:n] = new_vel
+        st.position[:n][is_fluid] += dt * new_vel[is_fluid] + shift[is_fluid]
+        st.pressure[:n] = p
+        st.time += dt
+        st.step += 1
+        tic = _lap(phases, "update", tic)
+
+        values = self._diagnostics(dt, rho, is_fluid, free, dense, new_vel)
+        values["ppe_iterations"] = stats.iterations
+        values["ppe_residual"] = stats.residual
+        return StepRecord(values=values, phases=dict(phases), cfl_violated=choice.violates_cfl)
+
+    def _diagnostics(self, dt, rho, is_fluid, free, dense, vel) -> dict[str, float]:
+        err = np.abs(rho[dense] - self.rho_lattice) / self.rho_lattice
+        v2 = np.einsum("ij,ij->i", vel[is_fluid], vel[is_fluid])
+        fluid_pos = self.state.position[: self.n_active][is_fluid]
+        outside = np.any((fluid_pos < self.lo) | (fluid_pos > self.hi), axis=1)
+        return {
+            "time": self.state.time,
+            "dt": dt,
+            "density_error_max": float(err.max(initial=0.0)),
+            "density_error_mean": float(err.mean()) if err.size else 0.0,
+            "kinetic_energy": 0.5 * self.mass * float(v2.sum()),
+            "max_speed": float(np.sqrt(v2.max(initial=0.0))),
+            "n_fluid": int(np.count_nonzero(is_fluid)),
+            "n_free_surface": int(np.count_nonzero(free)),
+            "n_active": int(self.n_active),
+            "n_outside": int(np.count_nonzero(outside)),
+        }
+
+    def active_arrays(self) -> dict[str, np.ndarray]:
+        """Fluid and active walls, for frames."""
+        n = self.n_active
+        return {k: v[:n].copy() for k, v in self.state.arrays().items()}
+
+
+def lattice_density(dim: int, dx: float, h: float, rho0: float) -> float:
+    """Summation density of an undisturbed lattice of spacing dx (1.00006 rho0 for h = dx in
+    2-D): the reference of the density-invariance term, so that a lattice at rest has none."""
+    reach = int(np.ceil(3.0 * h / dx))
+    axis = np.arange(-reach, reach + 1) * dx
+    grids = np.meshgrid(*([axis] * dim), indexing="ij")
+    r = np.sqrt(sum(g * g for g in grids)).ravel()
+    w = np.array([kernel(x, h, dim) for x in r])
+    return float(rho0 * dx**dim * w.sum())
+
+
+def _lap(phases: dict[str, float], name: str, tic: float) -> float:
+    now = time.perf_counter()
+    phases[name] += now - tic
+    return now
