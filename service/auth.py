@@ -87,7 +87,9 @@ async def _deny(send: Send, status: int, detail: str, path: str) -> None:
 _api_key_header = APIKeyHeader(name="X-API-Key", auto_error=False)
 
 
-def current_owner(request: Request, _key: Annotated[str | None, Depends(_api_key_header)]) -> str:
+async def current_owner(
+    request: Request, _key: Annotated[str | None, Depends(_api_key_header)]
+) -> str:
     owner = getattr(request.state, "owner", "")
     return owner or ""
 

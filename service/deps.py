@@ -1,4 +1,8 @@
-"""Per-request access to the app's store and settings (set up by service.app.create_app)."""
+"""Per-request access to the app's store and settings (set up by service.app.create_app).
+
+Async on purpose: FastAPI runs a sync dependency in the thread pool, one hop per dependency
+per request, which dominated request cost under load.
+"""
 
 from __future__ import annotations
 
@@ -10,11 +14,11 @@ from service.settings import Settings
 from worker.store import JobStore
 
 
-def get_store(request: Request) -> JobStore:
+async def get_store(request: Request) -> JobStore:
     return request.app.state.store
 
 
-def get_app_settings(request: Request) -> Settings:
+async def get_app_settings(request: Request) -> Settings:
     return request.app.state.settings
 
 
