@@ -133,3 +133,23 @@ def test_sigkilled_worker_job_resumes_from_checkpoint(db_url: str, tmp_path: Pat
         np.testing.assert_array_equal(resumed[name], values, err_msg=name)
     store.dispose()
 
+
+
+@pytest.mark.usefixtures("engine_ready")
+def test_wall_time_limit_fails_the_job(tmp_path: Path) -> None:
+    data = tmp_path / "data"
+    db = f"sqlite:///{data / 'runup.db'}"
+    env = runup_env(data, db, wall_time_limit=3, poll_seconds=0.2)
+    store = JobStore.from_url(db)
+    (jid,) = _enqueue(store, tiny_scene(name="endless", duration=50.0,
+                                        outputs={"frames": [], "images": False}))
+    worker = Worker(env, tmp_path / "w.log")
+    try:
+        wait_for(lambda: store.get_job(jid)["state"] == "failed", timeout=60, period=0.2,
+                 what="the wall-time limit")
+        job = store.get_job(jid)
+        assert "wall-time limit" in job["error"] and job["attempt"] == 1
+        assert not child_pids(worker.pid) or not any(pid_alive(p) for p in child_pids(worker.pid))
+    finally:
+        worker.stop()
+    store.dispose()
