@@ -162,7 +162,7 @@ def _structures(
     return out
 
 
-def _sea(fluid: np.ndarray, ka_min: int, hf: HeightField, ka: np.ndarray) -> np.ndarray:
+def _sea(fluid: np.ndarray, hf: HeightField) -> np.ndarray:
     """Keep the water body connected to the water over the deepest wet ground."""
     cells = fluid.size
     if cells <= _MAX_LABEL_CELLS:
@@ -237,7 +237,7 @@ def build_terrain_model(
         raise _no_fluid(scene, hf, lat, "all the water lies inside structures")
     n_all = int(fluid.sum())
     if fill == "sea":
-        fluid = _sea(fluid, kmin, hf, ka)
+        fluid = _sea(fluid, hf)
     fi, fj, fk = np.nonzero(fluid)
     fk = fk + kmin
 
