@@ -120,3 +120,13 @@ def test_terrain_with_a_hole_does_not_cover(tmp_path: Path) -> None:
 def test_structure_must_be_closed(plane_stl: Path) -> None:
     with pytest.raises(TerrainError, match="closed solid"):
         read_stl(plane_stl, solid=True)
+
+
+def test_inspect_is_json_and_warns_on_float32_map_coordinates(tmp_path: Path) -> None:
+    import json
+
+    # UTM-like northings: float32 keeps only ~0.5 m there.
+    tri = plane_triangles(500000.0, 4400000.0, 501000.0, 4401000.0, z=3.0)
+    info = inspect_stl(write_binary_stl(tmp_path / "utm.stl", tri))
+    json.dumps(info)
+    assert any("float32" in w for w in info["checks"]["warnings"])
