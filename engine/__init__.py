@@ -6,11 +6,27 @@ Use it alone from Python:
     result = run(load_scene(open("scene.json").read()), out_dir="out")
 """
 
+import hashlib
 import os
+from pathlib import Path
 
 # An OpenMP runtime left to busy-wait made 2-thread runs ~25x slower on shared vCPUs; must be
 # set before Numba's threading layer starts (see docs/performance.md).
 os.environ.setdefault("OMP_WAIT_POLICY", "passive")
+
+
+def _numba_cache_dir() -> str:
+    """Numba's cache is keyed by each function's own file, so a kernel that inlines a helper
+    from another module keeps a stale compiled copy when only the helper changes. Keying the
+    cache directory by a hash of all engine sources makes any change recompile everything."""
+    digest = hashlib.sha256()
+    for path in sorted(Path(__file__).parent.rglob("*.py")):
+        digest.update(path.read_bytes())
+    base = os.environ.get("RUNUP_CACHE_DIR", str(Path.home() / ".cache" / "runup"))
+    return str(Path(base) / "numba" / digest.hexdigest()[:16])
+
+
+os.environ.setdefault("NUMBA_CACHE_DIR", _numba_cache_dir())
 
 from engine.errors import Cancelled, SceneError, SimulationError, TerrainError  # noqa: E402
 from engine.scene import Scene, load_scene  # noqa: E402

@@ -1,8 +1,13 @@
 """Free-surface particles and their Dirichlet pressure.
 
-Detection: summation density below beta * rho0 (number-density criterion of Shao & Lo 2003 and
-MPS; walls count in the sum, so fluid next to a wet wall is not flagged). A particle deep in
-still water has a full support and a density of rho0 to within 0.01 %, far above beta.
+Detection: a number-density criterion (Shao & Lo 2003, MPS) measured in the part of the
+support that walls leave free: the fluid fraction
+    theta_i = rho_fluid,i / (rho_lattice - rho_wall,i)
+below beta marks a free-surface particle. A particle deep in still water, or next to a wall
+under water, has theta = 1 to within 0.01 %, far above beta. Counting walls as fluid (plain
+summation density) hid the tip of a surge running over a dry floor: the floor ahead filled
+its support, the tip was not flagged, and its PPE row, nearly empty of fluid, produced
+pressure spikes that blew the dam break up.
 
 Value: the outermost particles sit half a spacing inside the surface, so their pressure is the
 weight of that half layer, p_s = rho0 max(0, -g . n) dx / 2 with n the outward normal (minus
@@ -16,15 +21,18 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from engine.walls import mirror_jump
 
 
-def detect(rho: np.ndarray, is_fluid: np.ndarray, beta: float, rho0: float) -> np.ndarray:
-    return is_fluid & (rho < beta * rho0)
+def detect(rho: np.ndarray, rho_wall: np.ndarray, is_fluid: np.ndarray, beta: float,
+           rho_lattice: float) -> np.ndarray:
+    room = rho_lattice - rho_wall
+    # A particle whose support is all wall (pushed into a corner) keeps its PPE row.
+    theta = np.where(room > 0.05 * rho_lattice, (rho - rho_wall) / np.maximum(room, 1e-300), 1.0)
+    return is_fluid & (theta < beta)
 
 
 @nb.njit(cache=True, parallel=True)
-def surface_pressure(pos, is_fluid, free, indptr, nbr, fij, rho_g, dx, p_prev):
+def surface_pressure(pos, is_fluid, free, indptr, nbr, fij, rho_g, dx, wet):
     n, dim = pos.shape
     out = np.zeros(n)
     for i in nb.prange(n):
@@ -34,7 +42,7 @@ def surface_pressure(pos, is_fluid, free, indptr, nbr, fij, rho_g, dx, p_prev):
         for k in range(indptr[i], indptr[i + 1]):
             j = nbr[k]
             # Wet walls stand in for fluid (their mirror image), dry walls for air.
-            if not is_fluid[j] and p_prev[i] + mirror_jump(pos, rho_g, i, j) < 0.0:
+            if not is_fluid[j] and not wet[j]:
                 continue
             for a in range(dim):
                 s[a] += fij[k] * (pos[i, a] - pos[j, a])

@@ -118,16 +118,18 @@ def _count(pos, cells, cell_start, order, shape, radius2):
 
 
 @nb.njit(cache=True, parallel=True)
-def _fill(pos, cells, cell_start, order, shape, radius2, indptr, h, mass):
+def _fill(pos, cells, cell_start, order, shape, radius2, indptr, h, mass, is_wall):
     n, dim = pos.shape
     nbr = np.empty(indptr[n], dtype=np.int32)
     fij = np.empty(indptr[n], dtype=np.float64)
     rho = np.empty(n, dtype=np.float64)
+    rho_wall = np.empty(n, dtype=np.float64)
     for i in nb.prange(n):
         cc = np.empty(dim, dtype=np.int64)
         _cell_coords(cells[i], shape, cc)
         w = indptr[i]
         dens = 0.0
+        dens_wall = 0.0
         for off in range(3**dim):
             lin = 0
             stride = 1
@@ -153,10 +155,14 @@ def _fill(pos, cells, cell_start, order, shape, radius2, indptr, h, mass):
                     r = np.sqrt(r2)
                     nbr[w] = j
                     fij[w] = kernel_f(r, h, dim)
-                    dens += mass * kernel(r, h, dim)
+                    wk = mass * kernel(r, h, dim)
+                    dens += wk
+                    if is_wall[j]:
+                        dens_wall += wk
                     w += 1
         rho[i] = dens
-    return nbr, fij, rho
+        rho_wall[i] = dens_wall
+    return nbr, fij, rho, rho_wall
 
 
 @dataclass
@@ -165,6 +171,7 @@ class Neighbours:
     nbr: np.ndarray  # (nnz,) int32, self included
     fij: np.ndarray  # (nnz,) (1/r) dW/dr
     rho: np.ndarray  # (n,) summation density, sum_j m W_ij
+    rho_wall: np.ndarray  # (n,) the part of rho from wall particles
     cells: np.ndarray  # (n,) cell index of each particle
 
     @property
@@ -172,7 +179,9 @@ class Neighbours:
         return int(self.indptr[-1])
 
 
-def find_neighbours(pos: np.ndarray, grid: CellGrid, h: float, mass: float) -> Neighbours:
+def find_neighbours(
+    pos: np.ndarray, grid: CellGrid, h: float, mass: float, is_wall: np.ndarray
+) -> Neighbours:
     """All pairs closer than 3h, with kernel factors and summation density."""
     radius2 = (3.0 * h) ** 2
     assert grid.size >= 3.0 * h * (1 - 1e-12), "cells must be at least the kernel support"
@@ -181,5 +190,6 @@ def find_neighbours(pos: np.ndarray, grid: CellGrid, h: float, mass: float) -> N
     counts = _count(pos, cells, cell_start, order, grid.shape, radius2)
     indptr = np.zeros(pos.shape[0] + 1, dtype=np.int64)
     np.cumsum(counts, out=indptr[1:])
-    nbr, fij, rho = _fill(pos, cells, cell_start, order, grid.shape, radius2, indptr, h, mass)
-    return Neighbours(indptr=indptr, nbr=nbr, fij=fij, rho=rho, cells=cells)
+    nbr, fij, rho, rho_wall = _fill(pos, cells, cell_start, order, grid.shape, radius2, indptr,
+                                    h, mass, is_wall)
+    return Neighbours(indptr=indptr, nbr=nbr, fij=fij, rho=rho, rho_wall=rho_wall, cells=cells)

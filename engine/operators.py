@@ -62,25 +62,21 @@ def scalar_laplacian(pos, field, indptr, nbr, fij, volume, eta2):
 
 
 @nb.njit(cache=True, parallel=True)
-def divergence(pos, vel, indptr, nbr, fij, volume, is_fluid, wall_vel):
+def divergence(pos, vel, indptr, nbr, fij, volume, is_fluid, towards):
     """<div u>_i = sum_j V (u_j - u_i) . grad_i W_ij over fluid neighbours j, plus the walls'
-    part -max(u^n_i . s_i, 0) with s_i = sum_walls V grad_i W_iw (it points into the walls),
-    where wall_vel = u^n (see engine.walls)."""
+    part -2 max(towards_i, 0), towards_i = V u^n_i . sum_{w wet} grad_i W_iw (engine.walls)."""
     n, dim = pos.shape
     out = np.zeros(n)
     for i in nb.prange(n):
         acc = 0.0
-        towards = 0.0
         for k in range(indptr[i], indptr[i + 1]):
             j = nbr[k]
-            f = fij[k]
             if not is_fluid[j]:
-                for a in range(dim):
-                    towards += wall_vel[i, a] * f * (pos[i, a] - pos[j, a])
                 continue
+            f = fij[k]
             for a in range(dim):
                 acc += (vel[j, a] - vel[i, a]) * f * (pos[i, a] - pos[j, a])
-        out[i] = volume * (acc - 2.0 * towards)
+        out[i] = volume * acc - 2.0 * max(towards[i], 0.0)
     return out
 
 
@@ -117,7 +113,7 @@ def _solve_small(m, b, out, i):
 
 
 @nb.njit(cache=True, parallel=True)
-def pressure_acceleration(pos, p, p_last, indptr, nbr, fij, volume, is_fluid, rho_g, rho0):
+def pressure_acceleration(pos, p, p_last, indptr, nbr, fij, volume, is_fluid, rho_g, rho0, wet):
     """-(1/rho0) <grad p>_i for fluid particles:
         <grad p>_i = M_i^{-1} sum_j V (p_i + p_j - 2 p^n_i) grad_i W_ij,
         M_i = -sum_j V F_ij r_ij (x) r_ij   (the identity under full support).
@@ -149,10 +145,10 @@ def pressure_acceleration(pos, p, p_last, indptr, nbr, fij, volume, is_fluid, rh
                 continue
             if is_fluid[j]:
                 pj = p[j]
+            elif not wet[j]:
+                continue  # a dry wall counts as air
             else:
                 pj = p[i] + mirror_jump(pos, rho_g, i, j)
-                if pj < 0.0:
-                    continue  # a dry wall counts as air
             f = fij[k]
             s = volume * (base + pj) * f / rho0
             for a in range(dim):

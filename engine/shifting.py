@@ -53,20 +53,8 @@ def shift_vectors(pos, vel, is_fluid, near_surface, indptr, nbr, fij, volume, h,
         for a in range(dim):
             out[i, a] = coeff * grad[a]
         if near_surface[i]:
-            # Keep only the part tangent to the surface; the normal points out of the fluid.
-            norm = 0.0
-            for a in range(dim):
-                norm += fluid_grad[a] * fluid_grad[a]
-            norm = np.sqrt(norm)
-            if norm == 0.0:
-                for a in range(dim):
-                    out[i, a] = 0.0
-                continue
-            dot = 0.0
-            for a in range(dim):
-                dot += out[i, a] * (-fluid_grad[a] / norm)
-            for a in range(dim):
-                out[i, a] -= dot * (-fluid_grad[a] / norm)
+            out[i] = 0.0
+            continue
         mag = 0.0
         for a in range(dim):
             mag += out[i, a] * out[i, a]

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from engine import active, free_surface, shifting
+from engine import active, free_surface, shifting, walls
 from engine.kernel import kernel
 from engine.neighbours import CellGrid, cell_index, find_neighbours
 from engine.operators import divergence, pressure_acceleration, vector_laplacian
@@ -53,7 +53,6 @@ class State:
     kind: np.ndarray
     time: float = 0.0
     step: int = 0
-    max_accel: float = 0.0
 
     @classmethod
     def at_rest(cls, particles: ParticleSet) -> State:
@@ -102,6 +101,7 @@ class Simulation:
         self.volume = sc.dx**self.dim
         self.mass = self.rho0 * self.volume
         self.eta2 = 0.01 * self.h * self.h
+        self.wet_reach = sc.support - 0.95 * sc.dx
         self.rho_lattice = lattice_density(self.dim, sc.dx, self.h, self.rho0)
         self.gravity = np.asarray(sc.gravity_vector, dtype=np.float64)
         self.rho_g = self.rho0 * self.gravity
@@ -112,8 +112,7 @@ class Simulation:
         self.hi = np.asarray(sc.domain.max, dtype=np.float64)
         self.grid = CellGrid.covering(self.lo - margin, self.hi + margin, sc.support)
         self.solver = PressureSolver(sc.solver.method, sc.solver.rtol, sc.solver.maxiter)
-        if self.state.max_accel == 0.0:
-            self.state.max_accel = float(np.linalg.norm(self.gravity))
+        self.body_accel = float(np.linalg.norm(self.gravity))
         self._cold = not np.any(self.state.pressure)
         self.rebuild()
 
@@ -151,13 +150,13 @@ class Simulation:
             n = self.n_active
             pos = st.position[:n]
             is_fluid = st.kind[:n] == FLUID
-        nbrs = find_neighbours(pos, self.grid, self.h, self.mass)
+        nbrs = find_neighbours(pos, self.grid, self.h, self.mass, ~is_fluid)
         rho = nbrs.rho
         tic = _lap(phases, "neighbours", tic)
 
         vel = st.velocity[:n]
         speed = np.sqrt(np.einsum("ij,ij->i", vel, vel))
-        choice = choose_dt(sc, float(speed.max(initial=0.0)), st.max_accel)
+        choice = choose_dt(sc, float(speed.max(initial=0.0)), self.body_accel)
         dt = min(choice.dt, dt_cap)
 
         # Predictor: u* = u + dt (nu lap u + g) on fluid; walls rest.
@@ -170,9 +169,13 @@ class Simulation:
             ustar[is_fluid] += dt * self.nu * lap_u[is_fluid]
             tic = _lap(phases, "viscosity", tic)
 
-        div = divergence(pos, ustar, nbrs.indptr, nbrs.nbr, nbrs.fij, self.volume, is_fluid, vel)
+        wet = walls.wet_walls(pos, is_fluid, nbrs.indptr, nbrs.nbr, self.wet_reach)
+        towards = walls.approach(pos, vel, is_fluid, wet, nbrs.indptr, nbrs.nbr, nbrs.fij,
+                                 self.volume)
+        div = divergence(pos, ustar, nbrs.indptr, nbrs.nbr, nbrs.fij, self.volume, is_fluid,
+                         towards)
         source = (self.rho0 / dt) * div
-        free = free_surface.detect(rho, is_fluid, self.beta, self.rho0)
+        free = free_surface.detect(rho, nbrs.rho_wall, is_fluid, self.beta, self.rho_lattice)
         near_surface = active.any_neighbour(nbrs.indptr, nbrs.nbr, free)
         # Density-invariance part, where the summation density means something: not next to
         # the free surface (truncated support), and measured against the lattice at rest.
@@ -183,15 +186,15 @@ class Simulation:
         role[~is_fluid] = WALL
         tic = _lap(phases, "sums", tic)
 
-        # The wet/dry test of walls needs a pressure: the last one, or, on a first step from
+        # The gradient needs the pressure of the last step (see pressure_acceleration); from
         # rest, that of a first solve.
         p = st.pressure[:n].copy()
         for _ in range(2 if self._cold else 1):
             p_last = p
             p_fixed = free_surface.surface_pressure(pos, is_fluid, free, nbrs.indptr, nbrs.nbr,
-                                                    nbrs.fij, self.rho_g, sc.dx, p)
+                                                    nbrs.fij, self.rho_g, sc.dx, wet)
             matrix, rhs = assemble(pos, nbrs.indptr, nbrs.nbr, nbrs.fij, source, role, p_fixed,
-                                   self.rho_g, p, self.volume, self.eta2)
+                                   self.rho_g, wet, self.volume, self.eta2)
             tic = _lap(phases, "ppe_assembly", tic)
             x0 = np.where(role == UNKNOWN, p, p_fixed)
             p, stats = self.solver.solve(matrix, rhs, x0)
@@ -201,15 +204,14 @@ class Simulation:
         self._cold = False
 
         acc = pressure_acceleration(pos, p, p_last, nbrs.indptr, nbrs.nbr, nbrs.fij, self.volume,
-                                    is_fluid, self.rho_g, self.rho0)
+                                    is_fluid, self.rho_g, self.rho0, wet)
         tic = _lap(phases, "sums", tic)
 
         new_vel = np.where(is_fluid[:, None], ustar + dt * acc, 0.0)
+        walls.stop_free_particles(new_vel, pos, free, is_fluid, nbrs.indptr, nbrs.nbr, nbrs.fij)
         shift = shifting.shift_vectors(pos, new_vel, is_fluid, near_surface, nbrs.indptr,
                                        nbrs.nbr, nbrs.fij, self.volume, self.h, sc.dx, dt)
         tic = _lap(phases, "shifting", tic)
-        accel = (new_vel[is_fluid] - vel[is_fluid]) / dt
-        st.max_accel = float(np.sqrt(np.einsum("ij,ij->i", accel, accel)).max(initial=0.0))
         st.velocity[:n] = new_vel
         st.position[:n][is_fluid] += dt * new_vel[is_fluid] + shift[is_fluid]
         st.pressure[:n] = p

@@ -2,6 +2,11 @@
 
 dt = min(C_cfl h / max|u|, C_visc h^2 / nu, C_f sqrt(h / max|a|), dt_max), or a fixed dt the
 scene asks for; a fixed dt above the CFL bound is allowed but reported.
+
+|a| is the explicit body force (gravity), not the pressure acceleration: the pressure force is
+implicit, and the density-invariance part of it scales as 1 / dt^2, so feeding it back into
+the step made dt and the pressure chase each other down (seen in the 2-D dam break: dt fell
+from 2e-4 s to 1e-75 s in a hundred steps).
 """
 
 from __future__ import annotations

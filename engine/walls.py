@@ -4,17 +4,22 @@ full kernel support. They are not PPE unknowns.
 Pressure: seen from fluid particle i, a wall particle w carries the hydrostatic mirror
     p_w = p_i + rho0 g . (x_w - x_i)
 (Adami, Hu & Adams 2012 with the wall at rest), exact for any wall orientation and in corners,
-so walls hold hydrostatic pressure exactly. A wall particle whose mirrored pressure would be
-negative lies above the water as seen from i (a dry wall): it counts as air and is left out of
-i's sums; counted, it would pull the surface up the wall. (The PPE decides this with the last
-pressure, so that the system stays linear.)
+so walls hold hydrostatic pressure exactly.
+
+Dry walls count as air and are left out of fluid particles' sums: a wall particle with no
+fluid within `wet_reach` (support - 0.95 dx, so that every layer under fluid in contact is
+wet). Counted, a wall under a cavity pushed the fluid above it further up (the dam-break
+surge lifted off the floor). The same walls count in the divergence, the PPE and the gradient.
 
 Velocity (in the divergence of the PPE source, engine.operators.divergence): the walls absorb
 the gravity increment of the predictor (it is balanced by the hydrostatic mirror above) and
-oppose the particle's own velocity into the wall, so fluid moving into a wall sees a
-compression and the PPE stops it. Fluid leaving a wall sees nothing (no suction). Without the
-wall term the projection amplified a velocity into a corner by 7 % per step (spectral radius
-1.076 of the linearised step of a 2-D still tank), and the tank blew up after ~300 steps.
+mirror the particle's own velocity into the wall (a relative velocity of 2 u . n), so fluid
+moving into a wall sees a compression and the PPE stops it. Fluid moving along or off a wall
+sees nothing (no suction). In the gradient the walls then take part in the step's pressure
+increment only for particles moving into them, so that gradient and divergence stay adjoint
+in either case: without the wall term, or with it but not matched in the gradient, the
+projection amplified some velocity near a corner by 7 % per step (spectral radius 1.066-1.076
+of the linearised step of a 2-D still tank) and the tank blew up after ~300 steps.
 """
 
 from __future__ import annotations
@@ -32,6 +37,81 @@ def mirror_jump(pos, rho_g, i, w):
     for a in range(pos.shape[1]):
         s += rho_g[a] * (pos[w, a] - pos[i, a])
     return s
+
+
+@nb.njit(cache=True, parallel=True)
+def approach(pos, vel, is_fluid, wet, indptr, nbr, fij, volume):
+    """towards_i = V u^n_i . sum_{w wet} grad_i W_iw: > 0 when fluid particle i moves into
+    the walls (the sum points into them)."""
+    n, dim = pos.shape
+    out = np.zeros(n)
+    for i in nb.prange(n):
+        if not is_fluid[i]:
+            continue
+        acc = 0.0
+        for k in range(indptr[i], indptr[i + 1]):
+            j = nbr[k]
+            if is_fluid[j] or not wet[j]:
+                continue
+            for a in range(dim):
+                acc += vel[i, a] * fij[k] * (pos[i, a] - pos[j, a])
+        out[i] = volume * acc
+    return out
+
+
+@nb.njit(cache=True, parallel=True)
+def wet_walls(pos, is_fluid, indptr, nbr, reach):
+    """Wall particles with a fluid particle closer than `reach`."""
+    n, dim = pos.shape
+    out = np.zeros(n, dtype=np.bool_)
+    reach2 = reach * reach
+    for w in nb.prange(n):
+        if is_fluid[w]:
+            continue
+        for k in range(indptr[w], indptr[w + 1]):
+            j = nbr[k]
+            if not is_fluid[j]:
+                continue
+            r2 = 0.0
+            for a in range(dim):
+                d = pos[w, a] - pos[j, a]
+                r2 += d * d
+            if r2 < reach2:
+                out[w] = True
+                break
+    return out
+
+
+@nb.njit(cache=True, parallel=True)
+def stop_free_particles(vel, pos, free, is_fluid, indptr, nbr, fij):
+    """Remove the velocity into a wall of free-surface particles, in place.
+
+    Free-surface particles are Dirichlet rows of the PPE, so the wall term of the divergence
+    that stops other fluid at a wall does not reach them: the thin tip of a dam-break surge
+    was driven into the floor. The wall normal is minus the direction of sum_w grad W_iw."""
+    n, dim = pos.shape
+    for i in nb.prange(n):
+        if not free[i]:
+            continue
+        s = np.zeros(dim)
+        for k in range(indptr[i], indptr[i + 1]):
+            j = nbr[k]
+            if is_fluid[j]:
+                continue
+            for a in range(dim):
+                s[a] += fij[k] * (pos[i, a] - pos[j, a])
+        norm = 0.0
+        for a in range(dim):
+            norm += s[a] * s[a]
+        norm = np.sqrt(norm)
+        if norm == 0.0:
+            continue
+        un = 0.0
+        for a in range(dim):
+            un -= vel[i, a] * s[a] / norm  # velocity along the normal n = -s / |s|
+        if un < 0.0:
+            for a in range(dim):
+                vel[i, a] += un * s[a] / norm
 
 
 @nb.njit(cache=True, parallel=True)

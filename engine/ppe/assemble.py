@@ -30,7 +30,7 @@ UNKNOWN, DIRICHLET, WALL = 0, 1, 2
 
 
 @nb.njit(cache=True, parallel=True)
-def _system(pos, indptr, nbr, fij, role, source, p_fixed, rho_g, p_prev, volume, eta2):
+def _system(pos, indptr, nbr, fij, role, source, p_fixed, rho_g, wet, volume, eta2):
     n, dim = pos.shape
     data = np.zeros(indptr[n])
     rhs = np.zeros(n)
@@ -52,10 +52,9 @@ def _system(pos, indptr, nbr, fij, role, source, p_fixed, rho_g, p_prev, volume,
                 r2 += d * d
             c = laplacian_weight(fij[k], r2, volume, eta2)
             if role[j] == WALL:
-                jump = mirror_jump(pos, rho_g, i, j)
-                if p_prev[i] + jump < 0.0:
-                    continue  # a dry wall (above the water seen from i) counts as air
-                extra += c * jump
+                if not wet[j]:
+                    continue  # a dry wall counts as air
+                extra += c * mirror_jump(pos, rho_g, i, j)
             for a in range(dim):
                 moment[a] += c * (pos[j, a] - pos[i, a])
             if role[j] == WALL:
@@ -88,7 +87,7 @@ def assemble(
     role: np.ndarray,
     p_fixed: np.ndarray,
     rho_g: np.ndarray,
-    p_prev: np.ndarray,
+    wet: np.ndarray,
     volume: float,
     eta2: float,
 ) -> tuple[sp.csr_matrix, np.ndarray]:
@@ -96,6 +95,5 @@ def assemble(
     surface) and b for the PPE with the given source s_i. p_fixed holds the Dirichlet values
     (read where role == DIRICHLET)."""
     n = pos.shape[0]
-    data, rhs = _system(pos, indptr, nbr, fij, role, source, p_fixed, rho_g, p_prev, volume,
-                        eta2)
+    data, rhs = _system(pos, indptr, nbr, fij, role, source, p_fixed, rho_g, wet, volume, eta2)
     return sp.csr_matrix((data, nbr, indptr), shape=(n, n)), rhs
