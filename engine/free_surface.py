@@ -11,16 +11,15 @@ pressure spikes that blew the dam break up.
 
 Value: the outermost particles sit half a spacing inside the surface, so their pressure is the
 weight of that half layer, p_s = rho0 max(0, -g . n) dx / 2 with n the outward normal (minus
-the direction of the kernel-sum gradient over fluid and wet walls). It is rho0 |g| dx / 2 under a level surface
-and 0 on a vertical face or a splash. With p_s = 0, a still tank's bottom pressure would be off
-by half a layer's weight.
+the direction of the kernel-sum gradient over fluid and wet walls). It is rho0 |g| dx / 2
+under a level surface and 0 on a vertical face or a splash. With p_s = 0, a still tank's
+bottom pressure would be off by half a layer's weight.
 """
 
 from __future__ import annotations
 
 import numba as nb
 import numpy as np
-
 
 
 def detect(rho: np.ndarray, rho_wall: np.ndarray, is_fluid: np.ndarray, beta: float,

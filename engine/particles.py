@@ -9,6 +9,7 @@ obstacles. Terrain scenes add the terrain model's particles (engine.terrain).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -23,6 +24,7 @@ DEFAULT_MAX_PARTICLES = 5_000_000
 class ParticleSet:
     position: np.ndarray  # (N, d)
     kind: np.ndarray  # (N,) int8: FLUID, WALL, STRUCTURE
+    terrain: Any = None  # engine.terrain.model.TerrainModel for terrain scenes
 
     @property
     def n_fluid(self) -> int:
@@ -40,16 +42,14 @@ def _axis_range(lo: float, hi: float, origin: float, dx: float) -> np.ndarray:
 
 
 def _box_count(box: Box, origin: np.ndarray, dx: float) -> int:
-    return int(
-        np.prod(
-            [_axis_range(lo, hi, o, dx).size for lo, hi, o in zip(box.min, box.max, origin)]
-        )
-    )
+    sizes = [_axis_range(lo, hi, o, dx).size
+             for lo, hi, o in zip(box.min, box.max, origin, strict=True)]
+    return int(np.prod(sizes))
 
 
 def _lattice_points(box: Box, origin: np.ndarray, dx: float) -> np.ndarray:
     axes = [origin[a] + (_axis_range(lo, hi, origin[a], dx) + 0.5) * dx
-            for a, (lo, hi) in enumerate(zip(box.min, box.max))]
+            for a, (lo, hi) in enumerate(zip(box.min, box.max, strict=True))]
     grids = np.meshgrid(*axes, indexing="ij")
     return np.stack([g.ravel() for g in grids], axis=1)
 
@@ -119,6 +119,7 @@ def build_particles(scene: Scene, max_particles: int | None = None) -> ParticleS
     dx = scene.dx
     obstacles = scene.obstacles.boxes
     parts, kinds = [], []
+    model = None
     for box in scene.fluid.boxes:
         pts = _lattice_points(box, origin, dx)
         pts = pts[~_inside_any(pts, obstacles)]
@@ -129,7 +130,8 @@ def build_particles(scene: Scene, max_particles: int | None = None) -> ParticleS
 
         model = build_terrain_model(scene)
         parts += [model.fluid, model.wall]
-        kinds += [np.full(len(model.fluid), FLUID, np.int8), np.full(len(model.wall), WALL, np.int8)]
+        kinds += [np.full(len(model.fluid), FLUID, np.int8),
+                  np.full(len(model.wall), WALL, np.int8)]
         for walls in model.structure_walls.values():
             parts.append(walls)
             kinds.append(np.full(len(walls), STRUCTURE, dtype=np.int8))
@@ -150,4 +152,4 @@ def build_particles(scene: Scene, max_particles: int | None = None) -> ParticleS
     if not np.any(kind == FLUID):
         raise SceneError("fluid", "no fluid particles were created (fluid boxes lie inside "
                          "obstacles or are empty at this dx)")
-    return ParticleSet(position=position, kind=kind)
+    return ParticleSet(position=position, kind=kind, terrain=model)

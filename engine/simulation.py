@@ -113,6 +113,7 @@ class Simulation:
         self.grid = CellGrid.covering(self.lo - margin, self.hi + margin, sc.support)
         self.solver = PressureSolver(sc.solver.method, sc.solver.rtol, sc.solver.maxiter)
         self.body_accel = float(np.linalg.norm(self.gravity))
+        self.dt_scale = 1.0  # lowered by the watchdog after a blow-up
         self._cold = not np.any(self.state.pressure)
         self.rebuild()
 
@@ -157,7 +158,7 @@ class Simulation:
         vel = st.velocity[:n]
         speed = np.sqrt(np.einsum("ij,ij->i", vel, vel))
         choice = choose_dt(sc, float(speed.max(initial=0.0)), self.body_accel)
-        dt = min(choice.dt, dt_cap)
+        dt = min(choice.dt * self.dt_scale, dt_cap)
 
         # Predictor: u* = u + dt (nu lap u + g) on fluid; walls rest.
         ustar = vel.copy()

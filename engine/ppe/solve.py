@@ -70,7 +70,8 @@ class PressureSolver:
             preconditioner = spla.LinearOperator(matrix.shape, matvec=lambda v: v / diag)
         x, iterations = self._cg(matrix, rhs, x0, preconditioner)
         if method == "amg" and not setup:
-            if iterations > 2 * max(self._baseline_iterations or 1, 3) or iterations >= self.maxiter:
+            stale = iterations > 2 * max(self._baseline_iterations or 1, 3)
+            if stale or iterations >= self.maxiter:
                 # The hierarchy has gone stale: rebuild it and solve again from here.
                 self._build(matrix)
                 setup = True

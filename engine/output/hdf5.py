@@ -1,0 +1,46 @@
+"""result.h5: the scene, particle frames and per-step diagnostics (layout in docs/results.md).
+
+root attributes: scene (JSON), engine_version, dimensions, dx
+/frames/<k>      attribute time; position (N, d), velocity (N, d), pressure (N), kind (N)
+                 kind: 0 fluid, 1 wall, 2 structure wall; only walls near fluid are saved
+/diagnostics/<name>  one value per step (time = simulated time after the step)
+Written under a temporary name and renamed into place, so a reader never sees half a file.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+
+def write_result(
+    path: Path,
+    *,
+    scene_json: str,
+    engine_version: str,
+    dimensions: int,
+    dx: float,
+    frames: Iterable[tuple[float, dict[str, np.ndarray]]],
+    diagnostics: dict[str, list[float]],
+) -> Path:
+    tmp = path.with_name(path.name + f".tmp{os.getpid()}")
+    with h5py.File(tmp, "w") as f:
+        f.attrs["scene"] = scene_json
+        f.attrs["engine_version"] = engine_version
+        f.attrs["dimensions"] = dimensions
+        f.attrs["dx"] = dx
+        group = f.create_group("frames")
+        for k, (t, arrays) in enumerate(frames):
+            g = group.create_group(str(k))
+            g.attrs["time"] = t
+            for name, values in arrays.items():
+                g.create_dataset(name, data=values, compression="gzip", compression_opts=1)
+        diag = f.create_group("diagnostics")
+        for name, values in diagnostics.items():
+            diag.create_dataset(name, data=np.asarray(values, dtype=np.float64))
+    os.replace(tmp, path)
+    return path
