@@ -6,6 +6,7 @@ import argparse
 import json
 import logging
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -126,7 +127,9 @@ def run_scene(scene_data: dict | str, out: Path, max_particles: int | None) -> i
         return 1
     bar.n = scene.duration
     bar.close()
-    (out / "checkpoint.h5").unlink(missing_ok=True)  # the run finished: nothing to resume
+    # The run finished: nothing to resume (the engine stages frames beside the checkpoint).
+    (out / "checkpoint.h5").unlink(missing_ok=True)
+    shutil.rmtree(out / "checkpoint.h5.frames", ignore_errors=True)
     for name, path in sorted(result.files.items()):
         print(f"{name}: {path}")
     return 0

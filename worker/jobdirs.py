@@ -1,6 +1,7 @@
 """Where a job's files live, and publishing an attempt's results.
 
     DATA_DIR/jobs/<id>/checkpoint.h5        engine checkpoint; the next attempt resumes from it
+    DATA_DIR/jobs/<id>/checkpoint.h5.frames frames the engine staged before the checkpoint
     DATA_DIR/jobs/<id>/attempts/<n>-<slot>/ one attempt's output, written by the engine
     DATA_DIR/jobs/<id>/result/              the published result (result.h5, report.json, images/)
 
@@ -50,6 +51,8 @@ def clean_after_final(jobs_dir: Path, job_id: str) -> None:
     """Drop what only a further attempt would need."""
     d = job_dir(jobs_dir, job_id)
     shutil.rmtree(d / "attempts", ignore_errors=True)
-    for p in d.glob("checkpoint*"):
-        if p.is_file():
+    for p in d.glob("checkpoint*"):  # the checkpoint and the engine's staged frames beside it
+        if p.is_dir():
+            shutil.rmtree(p, ignore_errors=True)
+        else:
             p.unlink(missing_ok=True)

@@ -7,6 +7,7 @@ heartbeat; it stops the child on cancel, lease loss, wall-time limit or worker s
 
 from __future__ import annotations
 
+import json
 import logging
 import multiprocessing as mp
 import os
@@ -46,6 +47,25 @@ class _Progress:
     sim_time: float | None = None
     step: int | None = None
     eta_s: float | None = None
+
+
+class _Rate:
+    """ETA from this attempt's own pace, for when the engine cannot predict one yet."""
+
+    def __init__(self) -> None:
+        self.first: tuple[float, float] | None = None  # (simulated time, monotonic clock)
+
+    def eta(self, sim_time: float | None, duration: float) -> float | None:
+        if sim_time is None:
+            return None
+        now = time.monotonic()
+        if self.first is None:
+            self.first = (sim_time, now)
+            return None
+        t0, w0 = self.first
+        if sim_time <= t0 or now <= w0:
+            return None
+        return max(0.0, (now - w0) * (duration - sim_time) / (sim_time - t0))
 
 
 def heartbeat_period(lease_seconds: float) -> float:
@@ -93,6 +113,8 @@ def run_attempt(
     next_beat = started
     last_held = started  # when a heartbeat last confirmed the lease
     progress = _Progress()
+    rate = _Rate()
+    duration = float(json.loads(claim.scene_json).get("duration", 0.0))
     final: tuple | None = None
     log.info("job %s attempt %d started (pid %s)", claim.job_id, claim.attempt, proc.pid)
 
@@ -104,6 +126,8 @@ def run_attempt(
                     msg = parent_conn.recv()
                     if msg[0] == "progress":
                         progress = _Progress(msg[1], msg[2], msg[3])
+                        if progress.eta_s is None:
+                            progress.eta_s = rate.eta(progress.sim_time, duration)
                     else:
                         final = msg
             except (EOFError, OSError):

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from tests.service.harness import Api, Worker, child_pids, pid_alive, runup_env, wait_for
-from tests.worker.fixtures import tiny_scene
+from tests.worker.fixtures import still_water, tiny_scene
 
 
 @pytest.mark.usefixtures("engine_ready")
@@ -19,8 +19,7 @@ def test_cancel_running_job_stops_solver(tmp_path: Path) -> None:
     worker = Worker(env, tmp_path / "worker.log")
     try:
         with api.client() as c:
-            long_scene = tiny_scene(name="long", duration=20.0,
-                                    outputs={"frames": [0.0], "images": False})
+            long_scene = still_water(name="long", duration=100.0)
             job = c.post("/v1/jobs", json=long_scene).json()
             url = f"/v1/jobs/{job['id']}"
             wait_for(lambda: c.get(url).json()["step"] > 0, timeout=60, period=0.1,

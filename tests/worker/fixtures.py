@@ -37,6 +37,15 @@ def tiny_scene(**changes: object) -> dict:
     return scene
 
 
+def still_water(**changes: object) -> dict:
+    """A tank of water at rest, stable for any duration (dt ~ 5.6 ms: ~180 steps per simulated
+    second, ~100 steps per wall second here), for tests that need a job to run a while."""
+    scene = tiny_scene(fluid={"boxes": [{"min": [0, 0], "max": [0.1, 0.05]}]},
+                       outputs={"frames": [], "images": False})
+    scene.update(changes)
+    return scene
+
+
 def _pg_dsn(url: str) -> str:
     return url.replace("postgresql+psycopg://", "postgresql://", 1)
 

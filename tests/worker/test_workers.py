@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from tests.service.harness import Worker, child_pids, pid_alive, runup_env, wait_for
-from tests.worker.fixtures import tiny_scene
+from tests.worker.fixtures import still_water, tiny_scene
 from worker import jobdirs
 from worker.schema import SUCCEEDED
 from worker.store import JobStore
@@ -76,17 +76,17 @@ def _frames(path: Path) -> dict[str, np.ndarray]:
 @pytest.mark.usefixtures("engine_ready")
 def test_sigkilled_worker_job_resumes_from_checkpoint(db_url: str, tmp_path: Path) -> None:
     data = tmp_path / "data"
-    env = runup_env(data, db_url, lease_seconds=2, checkpoint_every=5, poll_seconds=0.2)
+    env = runup_env(data, db_url, lease_seconds=2, checkpoint_every=20, poll_seconds=0.2)
     store = JobStore.from_url(db_url)
-    scene = tiny_scene(name="resume", duration=0.25,
-                       outputs={"frames": [0.0, 0.1, 0.25], "images": False})
+    scene = still_water(name="resume", duration=3.0,
+                        outputs={"frames": [0.0, 1.0, 2.0, 3.0], "images": False})
     (jid,) = _enqueue(store, scene)
     checkpoint = jobdirs.checkpoint_path(data / "jobs", jid)
     first = Worker(env, tmp_path / "first.log")
     second = reference = None
     try:
         # Let it get well past a checkpoint, then kill the worker outright.
-        wait_for(lambda: checkpoint.exists() and store.get_job(jid)["step"] >= 15, timeout=90,
+        wait_for(lambda: checkpoint.exists() and store.get_job(jid)["step"] >= 50, timeout=90,
                  period=0.05, what="a checkpoint")
         solvers = child_pids(first.pid)
         assert solvers, "the solver runs in a child process"
@@ -114,8 +114,8 @@ def test_sigkilled_worker_job_resumes_from_checkpoint(db_url: str, tmp_path: Pat
         assert f"job {jid} attempt 2 started" in log
         # Resumed, not restarted: the first progress of attempt 2 is past the kill's checkpoint.
         if seen_steps:
-            assert min(seen_steps) >= 5, seen_steps
-        assert step_at_kill >= 15
+            assert min(seen_steps) >= 20, seen_steps
+        assert step_at_kill >= 50
 
         # Same result as an uninterrupted run of the same scene.
         (ref,) = _enqueue(store, scene)
@@ -141,8 +141,7 @@ def test_wall_time_limit_fails_the_job(tmp_path: Path) -> None:
     db = f"sqlite:///{data / 'runup.db'}"
     env = runup_env(data, db, wall_time_limit=3, poll_seconds=0.2)
     store = JobStore.from_url(db)
-    (jid,) = _enqueue(store, tiny_scene(name="endless", duration=50.0,
-                                        outputs={"frames": [], "images": False}))
+    (jid,) = _enqueue(store, still_water(name="endless", duration=100.0))
     worker = Worker(env, tmp_path / "w.log")
     try:
         wait_for(lambda: store.get_job(jid)["state"] == "failed", timeout=60, period=0.2,
