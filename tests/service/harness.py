@@ -101,15 +101,29 @@ class Worker(Process):
                          env, log)
 
 
-def child_pids(pid: int) -> list[int]:
-    """Direct children of a process (Linux /proc), e.g. a worker's solver processes."""
+def child_pids(pid: int, cmdline_has: str = "") -> list[int]:
+    """Direct children of a process (Linux /proc) whose command line contains a string."""
     pids: list[int] = []
     for task in Path(f"/proc/{pid}/task").glob("*"):
         try:
             pids += [int(p) for p in (task / "children").read_text().split()]
         except OSError:
             pass
-    return pids
+    out = []
+    for p in pids:
+        try:
+            cmd = Path(f"/proc/{p}/cmdline").read_bytes().replace(b"\0", b" ").decode()
+        except OSError:
+            continue
+        if cmdline_has in cmd:
+            out.append(p)
+    return out
+
+
+def solver_pids(worker_pid: int) -> list[int]:
+    """A worker's solver processes (multiprocessing spawn children; not its resource
+    tracker, which multiprocessing also starts)."""
+    return child_pids(worker_pid, "spawn_main")
 
 
 def pid_alive(pid: int) -> bool:

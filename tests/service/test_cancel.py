@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.service.harness import Api, Worker, child_pids, pid_alive, runup_env, wait_for
+from tests.service.harness import Api, Worker, pid_alive, runup_env, solver_pids, wait_for
 from tests.worker.fixtures import still_water, tiny_scene
 
 
@@ -24,7 +24,7 @@ def test_cancel_running_job_stops_solver(tmp_path: Path) -> None:
             url = f"/v1/jobs/{job['id']}"
             wait_for(lambda: c.get(url).json()["step"] > 0, timeout=60, period=0.1,
                      what="the solver to make progress")
-            solvers = child_pids(worker.pid)
+            solvers = solver_pids(worker.pid)
             assert solvers
             t0 = time.monotonic()
             r = c.post(url + "/cancel")

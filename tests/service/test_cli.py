@@ -60,7 +60,7 @@ def test_serve_submit_status(tmp_path: Path) -> None:
                 assert c.post("/v1/estimates", json=scene).status_code == 200
         bad = _cli(env, "submit", str(tmp_path / "missing.json"), "--url", serve.url)
         assert bad.returncode != 0 and "Traceback" not in bad.stderr
-        workers = child_pids(serve.pid)  # the embedded worker processes
+        workers = child_pids(serve.pid, "-m worker")  # the embedded worker processes
         assert len(workers) == 1
     finally:
         serve.proc.send_signal(signal.SIGINT)

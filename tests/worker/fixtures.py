@@ -38,9 +38,10 @@ def tiny_scene(**changes: object) -> dict:
 
 
 def still_water(**changes: object) -> dict:
-    """A tank of water at rest, stable for any duration (dt ~ 5.6 ms: ~180 steps per simulated
-    second, ~100 steps per wall second here), for tests that need a job to run a while."""
+    """A tank of water at rest, for tests that need a job to run a while: with some viscosity
+    it stays stable (3 simulated s: ~960 steps, ~7 s wall here)."""
     scene = tiny_scene(fluid={"boxes": [{"min": [0, 0], "max": [0.1, 0.05]}]},
+                       effects={"viscosity": {"nu": 1e-3}},
                        outputs={"frames": [], "images": False})
     scene.update(changes)
     return scene

@@ -13,7 +13,7 @@ import h5py
 import numpy as np
 import pytest
 
-from tests.service.harness import Worker, child_pids, pid_alive, runup_env, wait_for
+from tests.service.harness import Worker, pid_alive, runup_env, solver_pids, wait_for
 from tests.worker.fixtures import still_water, tiny_scene
 from worker import jobdirs
 from worker.schema import SUCCEEDED
@@ -88,7 +88,7 @@ def test_sigkilled_worker_job_resumes_from_checkpoint(db_url: str, tmp_path: Pat
         # Let it get well past a checkpoint, then kill the worker outright.
         wait_for(lambda: checkpoint.exists() and store.get_job(jid)["step"] >= 50, timeout=90,
                  period=0.05, what="a checkpoint")
-        solvers = child_pids(first.pid)
+        solvers = solver_pids(first.pid)
         assert solvers, "the solver runs in a child process"
         step_at_kill = store.get_job(jid)["step"]
         first.proc.send_signal(signal.SIGKILL)
@@ -148,7 +148,7 @@ def test_wall_time_limit_fails_the_job(tmp_path: Path) -> None:
                  what="the wall-time limit")
         job = store.get_job(jid)
         assert "wall-time limit" in job["error"] and job["attempt"] == 1
-        assert not child_pids(worker.pid) or not any(pid_alive(p) for p in child_pids(worker.pid))
+        assert not [p for p in solver_pids(worker.pid) if pid_alive(p)]
     finally:
         worker.stop()
     store.dispose()
