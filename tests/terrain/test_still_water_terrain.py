@@ -1,8 +1,8 @@
 """Still water over the small demo terrain (Taro-like valley with the X levee) and over a crop of
 Monai Valley stays still: after the run no fluid particle is below the terrain, none got through
-the levee, the surface stays at the still-water level. A few thousand fluid particles, 1 s
-simulated (about 4 s and 20 s of wall time with a warm Numba cache, most of it the solver:
-marked slow).
+the levee, the surface stays at the still-water level. A few thousand fluid particles; 2 s
+simulated over the demo, 1 s over Monai (5-35 s of wall time each with a warm Numba cache,
+depending on the machine's load; most of it the solver: marked slow).
 
 "Below the terrain" allows 5 % of dx: a lattice particle may start just above the STL surface
 (the model rounds each column to the nearest cell), while the SPH wall it rests on, the wall
@@ -39,8 +39,8 @@ BELOW_TOL = 0.05  # of dx, see the module docstring
 @pytest.mark.slow
 def test_still_water_over_demo_terrain(tmp_path: Path) -> None:
     data = json.loads(write_demo(tmp_path, "small").read_text())
-    data["duration"] = 1.0
-    data["outputs"] = {"frames": [0.0, 1.0], "images": False}
+    data["duration"] = 2.0
+    data["outputs"] = {"frames": [0.0, 2.0], "images": False}
     scene = load_scene(data)
     model = build_terrain_model(scene)
     try:
