@@ -145,10 +145,10 @@ def pressure_acceleration(pos, p, p_last, indptr, nbr, fij, volume, is_fluid, rh
                 continue
             if is_fluid[j]:
                 pj = p[j]
-            elif not wet[j]:
-                continue  # a dry wall counts as air
-            else:
+            elif wet[j]:
                 pj = p[i] + mirror_jump(pos, rho_g, i, j)
+            else:
+                continue  # a dry wall counts as air
             f = fij[k]
             s = volume * (base + pj) * f / rho0
             for a in range(dim):

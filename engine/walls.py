@@ -10,16 +10,18 @@ Dry walls count as air and are left out of fluid particles' sums: a wall particl
 fluid within `wet_reach` (support - 0.95 dx, so that every layer under fluid in contact is
 wet). Counted, a wall under a cavity pushed the fluid above it further up (the dam-break
 surge lifted off the floor). The same walls count in the divergence, the PPE and the gradient.
+(A further test per pair, leaving out walls whose mirrored pressure would be negative, i.e.
+above the water, made the 2-D dam break blow up within 50 steps at the back wall, where a
+particle with suction then saw no wall beside it: not used.)
 
 Velocity (in the divergence of the PPE source, engine.operators.divergence): the walls absorb
 the gravity increment of the predictor (it is balanced by the hydrostatic mirror above) and
 mirror the particle's own velocity into the wall (a relative velocity of 2 u . n), so fluid
-moving into a wall sees a compression and the PPE stops it. Fluid moving along or off a wall
-sees nothing (no suction). In the gradient the walls then take part in the step's pressure
-increment only for particles moving into them, so that gradient and divergence stay adjoint
-in either case: without the wall term, or with it but not matched in the gradient, the
-projection amplified some velocity near a corner by 7 % per step (spectral radius 1.066-1.076
-of the linearised step of a 2-D still tank) and the tank blew up after ~300 steps.
+moving into a wall sees a compression and the PPE stops it. Fluid moving off a wall sees
+nothing (no suction). Measured on the 2-D dam break (res 20): with this clamp it runs to
+T = 3.2; without it (the walls then exactly adjoint to the gradient, spectral radius 1.000 of
+the linearised step) the fluid stuck to the back wall and the run blew up at step 154; with
+no wall term at all the projection amplified a velocity into a corner by 7 % per step.
 """
 
 from __future__ import annotations
