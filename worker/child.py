@@ -1,9 +1,14 @@
-"""The child process that runs the engine.
+"""Inside the solver process: run jobs' engine calls, one at a time, as the worker sends them.
 
-Compiled Numba loops do not see signals or Python exceptions, so the solver runs here, in a
-process of its own that the supervisor can kill. The child reports over a pipe:
-("progress", time, step, eta_s), then one final message: ("done",), ("cancelled",),
-("failed", reason). A child that dies without a final message crashed (e.g. out of memory).
+Compiled Numba loops do not see signals or Python exceptions, so the solver runs in a process
+of its own that the supervisor can kill. The process stays warm between jobs (importing the
+engine and loading its compiled kernels costs seconds, more than a small job's run), and is
+replaced whenever it had to be killed.
+
+Over its pipe it receives a job spec dict (or None: exit) and answers with
+("progress", time, step, eta_s) messages, then one final message: ("done",), ("cancelled",)
+or ("failed", reason). A process that dies without a final message crashed (e.g. out of
+memory).
 """
 
 from __future__ import annotations
@@ -15,6 +20,7 @@ import time
 import traceback
 from multiprocessing.connection import Connection
 from multiprocessing.synchronize import Event
+from typing import Any
 
 PROGRESS_PERIOD = 0.2  # seconds between progress messages; the engine calls back every step
 
@@ -29,21 +35,26 @@ def _die_with_parent() -> None:
         pass  # not Linux: should_stop's parent check below still covers it, step by step
 
 
-def run_child(
-    scene_json: str,
-    out_dir: str,
-    checkpoint_path: str,
-    checkpoint_every: int,
-    max_particles: int,
-    conn: Connection,
-    stop: Event,
-    parent_pid: int,
-) -> None:
+def serve_jobs(conn: Connection, stop: Event, parent_pid: int) -> None:
+    """The solver process's main function."""
     _die_with_parent()
     # Ctrl-C in a terminal reaches the whole process group; the worker decides what stops.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     if os.getppid() != parent_pid:  # the parent died before prctl took effect
         return
+    import engine  # noqa: F401 - warm: the import and compiled-kernel loading happen once
+
+    try:
+        while True:
+            spec = conn.recv()
+            if spec is None:
+                return
+            conn.send(run_one(spec, conn, stop, parent_pid))
+    except (EOFError, OSError):
+        return  # the worker went away
+
+
+def run_one(spec: dict[str, Any], conn: Connection, stop: Event, parent_pid: int) -> tuple:
     import engine
     from engine.progress import Progress
 
@@ -61,25 +72,22 @@ def run_child(
 
     try:
         engine.run(
-            engine.load_scene(scene_json),
-            out_dir,
+            engine.load_scene(spec["scene_json"]),
+            spec["out_dir"],
             progress=progress,
             should_stop=should_stop,
-            checkpoint_path=checkpoint_path,
-            checkpoint_every=checkpoint_every,
-            max_particles=max_particles,
+            checkpoint_path=spec["checkpoint_path"],
+            checkpoint_every=spec["checkpoint_every"],
+            max_particles=spec["max_particles"],
         )
     except engine.Cancelled:
-        conn.send(("cancelled",))
+        return ("cancelled",)
     except engine.SceneError as exc:
-        conn.send(("failed", f"scene error: {exc.field}: {exc.message}"))
+        return ("failed", f"scene error: {exc.field}: {exc.message}")
     except engine.SimulationError as exc:
-        conn.send(("failed", f"simulation failed: {exc}"))
+        return ("failed", f"simulation failed: {exc}")
     except Exception as exc:  # noqa: BLE001 - a bug; re-running would fail the same way
         tb = traceback.extract_tb(exc.__traceback__)
         where = f" at {os.path.basename(tb[-1].filename)}:{tb[-1].lineno}" if tb else ""
-        conn.send(("failed", f"internal error: {type(exc).__name__}: {exc}{where}"))
-    else:
-        conn.send(("done",))
-    finally:
-        conn.close()
+        return ("failed", f"internal error: {type(exc).__name__}: {exc}{where}")
+    return ("done",)

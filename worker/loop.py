@@ -1,4 +1,5 @@
-"""A worker host: N slots, each claiming a job and supervising its solver process.
+"""A worker host: N slots, each claiming a job and supervising its solver process (kept warm
+from job to job, replaced when it had to be killed).
 
 `runup worker --concurrency N` runs this. SIGTERM or SIGINT stops claiming, stops the running
 solvers and puts their jobs back in the queue (they resume from their checkpoints elsewhere).
@@ -18,6 +19,7 @@ from sqlalchemy import Engine
 from worker.db import make_engine
 from worker.leases import claim_next, requeue_expired
 from worker.settings import WorkerSettings
+from worker.solver import Solver
 from worker.supervisor import run_attempt
 
 log = logging.getLogger("runup.worker")
@@ -37,6 +39,14 @@ class Worker:
 
     def slot_loop(self, slot: int) -> None:
         lease_owner = f"{self.name}:{slot}"
+        solver = Solver(f"runup-solver-{slot}")
+        try:
+            solver.warm()
+            self._slot_jobs(lease_owner, solver)
+        finally:
+            solver.retire()
+
+    def _slot_jobs(self, lease_owner: str, solver: Solver) -> None:
         next_reap = 0.0
         while not self.shutdown.is_set():
             try:
@@ -49,7 +59,7 @@ class Worker:
                 if claim is None:
                     self.shutdown.wait(self.settings.poll_seconds)
                     continue
-                outcome = run_attempt(self.db, self.settings, claim, self.shutdown)
+                outcome = run_attempt(self.db, self.settings, claim, self.shutdown, solver)
                 log.info("job %s attempt %d: %s", claim.job_id, claim.attempt, outcome.value)
             except Exception:  # noqa: BLE001 - e.g. database briefly unreachable: retry
                 log.exception("worker slot %s: error; retrying shortly", lease_owner)
