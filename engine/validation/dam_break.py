@@ -1,0 +1,61 @@
+"""Martin & Moyce (1952) dam break, n^2 = 2: surge-front position against time.
+
+Column width a = 0.05715 m, height 2a, in a tank 6a long and 3a high (longer than the
+laboratory's reach of the data, Z <= 4.1, so the far wall plays no part for T <= 3).
+T = t sqrt(2 g / a), Z = x_front / a.
+
+The front is the largest x of a fluid particle with at least two other fluid particles within
+1.5 dx (an isolated spray droplet ahead of the surge is not the front). The laboratory gate
+took a finite time to open; the simulated T is shifted by TIME_SHIFT = 0.15 (within the
+0.1-0.2 used in published comparisons, see shared/validation/README.md), a fixed value, not
+fitted per run.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from engine.scene import Scene
+
+A = 0.05715
+G = 9.81
+TIME_SHIFT = 0.15
+T_MAX = 3.0
+
+
+def scene(width_over_dx: int, *, alpha: float | str = 0.0, h_over_dx: float = 1.2,
+          rtol: float = 1e-6) -> Scene:
+    t_end = (T_MAX + 0.2) / math.sqrt(2 * G / A)
+    return Scene.model_validate({
+        "version": 1, "name": f"dam-break-mm-{width_over_dx}", "dimensions": 2,
+        "domain": {"min": [0, 0], "max": [6 * A, 3 * A]},
+        "fluid": {"boxes": [{"min": [0, 0], "max": [A, 2 * A]}]},
+        "dx": A / width_over_dx, "h_over_dx": h_over_dx, "duration": t_end,
+        "time_step": {"cfl": 0.25, "max": 0.001}, "alpha": alpha,
+        "effects": {"viscosity": {"model": "laminar", "nu": 1e-6}},
+        "solver": {"rtol": rtol},
+        "outputs": {"frames": [], "images": False},
+    })
+
+
+def front(position: np.ndarray, dx: float) -> float:
+    tree = cKDTree(position)
+    counts = np.array([len(n) for n in tree.query_ball_point(position, 1.5 * dx)])
+    return float(position[counts >= 3, 0].max())
+
+
+def reference(validation_dir: Path) -> np.ndarray:
+    data = np.loadtxt(validation_dir / "dam_break" / "MartinMoyce1952_n2eq2_Table2_surge_front.csv",
+                      delimiter=",", comments="#", skiprows=5)
+    return data[data[:, 0] <= T_MAX]
+
+
+def rms_error(times: np.ndarray, fronts: np.ndarray, ref: np.ndarray) -> float:
+    """RMS of Z_sim(T) - Z_ref(T) at the reference times, T_sim = t sqrt(2g/a) + shift."""
+    t_scaled = times * math.sqrt(2 * G / A) + TIME_SHIFT
+    z = np.interp(ref[:, 0], t_scaled, fronts / A)
+    return float(np.sqrt(np.mean((z - ref[:, 1]) ** 2)))
