@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import re
 from pathlib import Path
 from typing import Any
@@ -35,7 +36,9 @@ def _file(request: Request, path: Path, media_type: str, filename: str | None = 
           ) -> Response:
     if not path.is_file():
         raise Problem(404, f"the job has no {path.name}", slug="not-found")
-    resp = FileResponse(path, media_type=media_type, filename=filename)
+    # With stat_result given, FileResponse sets ETag and Last-Modified now, not when sent.
+    resp = FileResponse(path, media_type=media_type, filename=filename,
+                        stat_result=os.stat(path))
     # FileResponse sets the ETag and serves Range requests; a matching If-None-Match is ours.
     inm = request.headers.get("if-none-match")
     if inm and resp.headers.get("etag") in [t.strip() for t in inm.split(",")]:

@@ -78,8 +78,8 @@ def test_sigkilled_worker_job_resumes_from_checkpoint(db_url: str, tmp_path: Pat
     data = tmp_path / "data"
     env = runup_env(data, db_url, lease_seconds=2, checkpoint_every=20, poll_seconds=0.2)
     store = JobStore.from_url(db_url)
-    scene = still_water(name="resume", duration=3.0,
-                        outputs={"frames": [0.0, 1.0, 2.0, 3.0], "images": False})
+    scene = still_water(name="resume", duration=2.0,
+                        outputs={"frames": [0.0, 0.5, 1.0, 2.0], "images": False})
     (jid,) = _enqueue(store, scene)
     checkpoint = jobdirs.checkpoint_path(data / "jobs", jid)
     first = Worker(env, tmp_path / "first.log")
