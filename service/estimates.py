@@ -15,8 +15,10 @@ from engine.scene import Scene
 # Bytes per particle: fields, neighbour lists and the pressure matrix row (3-D has ~4x the
 # neighbours of 2-D).
 BYTES_PER_PARTICLE = {2: 1_000, 3: 4_000}
-# Wall seconds per particle per step on one core (2-D, 3-D), measured on small scenes.
+# Wall seconds per particle per step (2-D, 3-D) plus a fixed cost per step (Python, solver
+# setup) that dominates small scenes: a 476-particle 2-D tank takes ~11 ms a step.
 SECONDS_PER_PARTICLE_STEP = {2: 4e-6, 3: 1.5e-5}
+SECONDS_PER_STEP = 0.01
 
 
 @dataclass(frozen=True)
@@ -57,22 +59,27 @@ def _fallback_count(scene: Scene) -> int:
 def estimate(scene: Scene) -> Estimate:
     n = particle_count(scene)
     d = scene.dimensions
-    # Time step from the CFL condition on the fastest expected flow, sqrt(2 g H) for a water
-    # column of height H (the tallest fluid box, else the domain height).
+    # Time step from the CFL condition on the expected flow speed, the long-wave speed
+    # sqrt(g H) for a water column of height H (the tallest fluid box, else the domain height).
     g = math.sqrt(sum(c * c for c in scene.gravity_vector)) or 9.81
     heights = [b.size[-1] for b in scene.fluid.boxes] or [scene.domain.size[-1]]
-    u = max(math.sqrt(2 * g * max(heights)), 1e-3)
-    if scene.time_step.dt is not None:
-        dt = scene.time_step.dt
+    u = max(math.sqrt(g * max(heights)), 1e-3)
+    ts = scene.time_step
+    if ts.dt is not None:
+        dt = ts.dt
     else:
-        dt = (scene.time_step.cfl or 0.25) * scene.h / u
-        if scene.time_step.max is not None:
-            dt = min(dt, scene.time_step.max)
+        # The engine's bounds: CFL on the flow speed, body force, viscosity.
+        dt = min((ts.cfl or 0.25) * scene.h / u, ts.force * math.sqrt(scene.h / g))
+        if scene.nu > 0:
+            dt = min(dt, ts.viscous * scene.h**2 / scene.nu)
+        if ts.max is not None:
+            dt = min(dt, ts.max)
     steps_f = scene.duration / dt
     steps = int(min(math.ceil(steps_f), 10**15))
     return Estimate(
         particles=n,
         memory_bytes=int(min(n * BYTES_PER_PARTICLE[d], 2**62)),
         steps=steps,
-        wall_seconds=float(min(n * steps_f * SECONDS_PER_PARTICLE_STEP[d], 1e18)),
+        wall_seconds=float(min(steps_f * (SECONDS_PER_STEP + n * SECONDS_PER_PARTICLE_STEP[d]),
+                               1e18)),
     )
