@@ -433,8 +433,13 @@ def _render_map(
     try:
         if len(y) == 1:
             # 2-D scene: one row of cells, so a profile along x says more than a map.
-            ax.plot(x, data[0], color=WATER_COLORS[2], lw=2)
-            ax.fill_between(x, 0, np.nan_to_num(data[0]), color=WATER_COLORS[3], alpha=0.4)
+            if stem.startswith("arrival"):
+                # A time, not an amount: markers, and gaps where the water never came.
+                ax.plot(x, data[0], "o-", color=WATER_COLORS[2], lw=1.5, ms=3)
+            else:
+                ax.plot(x, data[0], color=WATER_COLORS[2], lw=2)
+                ax.fill_between(x, 0, np.nan_to_num(data[0]), color=WATER_COLORS[3], alpha=0.4)
+            ax.set_xlim(extent[0], extent[1])
             ax.set_xlabel("x (m)")
             ax.set_ylabel(f"{label} ({unit})")
             ax.grid(alpha=0.3)
@@ -476,6 +481,17 @@ def _render_map(
             ax.set_xlim(extent[0], extent[1])
             ax.set_ylim(extent[2], extent[3])
             _scale_bar(ax, extent)
+        if not np.isfinite(data).any():
+            ax.text(
+                0.5,
+                0.5,
+                "not reached anywhere",
+                transform=ax.transAxes,
+                ha="center",
+                va="center",
+                color="0.35",
+                fontsize="large",
+            )
         ax.set_title(f"{title}: {label}" if title else label)
         fig.tight_layout()
         fig.canvas.draw()
