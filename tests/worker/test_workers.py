@@ -152,3 +152,35 @@ def test_wall_time_limit_fails_the_job(tmp_path: Path) -> None:
     finally:
         worker.stop()
     store.dispose()
+
+
+@pytest.mark.usefixtures("engine_ready")
+def test_sigterm_puts_the_job_back_without_using_an_attempt(tmp_path: Path) -> None:
+    """What `docker compose stop` or scaling down does to a worker in the middle of a job."""
+    data = tmp_path / "data"
+    db = f"sqlite:///{data / 'runup.db'}"
+    env = runup_env(data, db, checkpoint_every=20, poll_seconds=0.2, max_attempts=1)
+    store = JobStore.from_url(db)
+    (jid,) = _enqueue(store, still_water(name="moved", duration=4.0))
+    first = Worker(env, tmp_path / "first.log")
+    second = None
+    try:
+        checkpoint = jobdirs.checkpoint_path(data / "jobs", jid)
+        wait_for(lambda: checkpoint.exists() and store.get_job(jid)["step"] >= 30, timeout=60,
+                 period=0.05, what="a checkpoint")
+        solvers = solver_pids(first.pid)
+        first.proc.send_signal(signal.SIGTERM)
+        first.proc.wait(10)
+        assert not [p for p in solvers if pid_alive(p)]
+        job = store.get_job(jid)
+        assert job["state"] == "queued" and job["attempt"] == 0, job
+        assert job["error"] == "worker shut down"
+        second = Worker(env, tmp_path / "second.log")
+        wait_for(lambda: store.get_job(jid)["state"] == SUCCEEDED, timeout=60, period=0.2,
+                 what="the job to finish on the other worker")
+        assert store.get_job(jid)["attempt"] == 1  # max_attempts=1 was enough
+    finally:
+        for w in (first, second):
+            if w is not None and w.alive():
+                w.stop()
+    store.dispose()
