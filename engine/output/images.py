@@ -245,6 +245,22 @@ def _terrain_surface(f: h5py.File) -> Any:
     return pv.StructuredGrid(xx, yy, z)
 
 
+def _side_walls(pos: np.ndarray, kind: np.ndarray, scene: dict[str, Any]) -> np.ndarray:
+    """Wall particles beyond the domain's x or y sides or above its top: the numerical tank's
+    side walls and lid. A 3-D view looks over and through them, so drawn they would hide the
+    water; the floor below the domain and the terrain and structures inside it stay."""
+    dom = scene.get("domain") or {}
+    lo, hi = dom.get("min"), dom.get("max")
+    if not lo or not hi or len(lo) != 3:
+        return np.zeros(len(pos), dtype=bool)
+    tol = 1e-9 * max(1.0, float(np.max(np.abs(hi))))
+    outside = np.zeros(len(pos), dtype=bool)
+    for axis in (0, 1):
+        outside |= (pos[:, axis] < lo[axis] - tol) | (pos[:, axis] > hi[axis] + tol)
+    outside |= pos[:, 2] > hi[2] + tol
+    return outside & (kind != 0)
+
+
 def _short(text: str, n: int = 72) -> str:
     return text if len(text) <= n else text[: n - 1].rstrip() + "…"
 
@@ -265,7 +281,11 @@ def render_frames(
         pos = _as_xyz(g["position"][()])
         vel = g["velocity"][()] if "velocity" in g else np.zeros_like(pos)
         kind = g["kind"][()] if "kind" in g else np.zeros(len(pos), np.int8)
-        data.append((float(g.attrs.get("time", 0.0)), pos, np.linalg.norm(vel, axis=1), kind))
+        speed = np.linalg.norm(vel, axis=1)
+        if dim == 3:
+            keep = ~_side_walls(pos, kind, scene)
+            pos, speed, kind = pos[keep], speed[keep], kind[keep]
+        data.append((float(g.attrs.get("time", 0.0)), pos, speed, kind))
     if not data:
         return []
     terrain = _terrain_surface(f) if dim == 3 else None

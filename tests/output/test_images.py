@@ -137,3 +137,23 @@ def test_frame_draws_terrain_surface(tmp_path: Path) -> None:
     ground = (r - b > 6) & (r - b < 40) & (abs(r - g) < 12) & (r > 60)
     assert ground.sum() > 2000
     assert _water(img).sum() > 500  # the water is still visible over the ground
+
+
+def test_tank_side_walls_and_lid_are_left_out_of_3d_views() -> None:
+    from engine.output.images import _side_walls
+
+    scene = {"domain": {"min": [0, 0, 0], "max": [2, 1, 1]}}
+    pos = np.array(
+        [
+            [1.0, 0.5, 0.5],  # water
+            [1.0, 0.5, -0.1],  # floor wall: kept
+            [1.0, 0.5, 0.2],  # terrain wall inside the domain: kept
+            [-0.1, 0.5, 0.5],  # side wall beyond -x
+            [1.0, 1.1, 0.5],  # side wall beyond +y
+            [1.0, 0.5, 1.1],  # lid
+            [-0.1, 0.5, 0.5],  # water that left through an open side: kept
+        ]
+    )
+    kind = np.array([0, 1, 1, 1, 2, 1, 0], np.int8)
+    assert _side_walls(pos, kind, scene).tolist() == [0, 0, 0, 1, 1, 1, 0]
+    assert not _side_walls(pos, kind, {}).any()
