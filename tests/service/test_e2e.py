@@ -43,7 +43,9 @@ def test_submit_run_succeed(db_url: str, tmp_path: Path) -> None:
         with api.client() as c:
             ids = []
             for i in range(3):
-                r = c.post("/v1/jobs", json=tiny_scene(name=f"e2e-{i}"),
+                # The last one also renders its PNG images.
+                outputs = {"frames": [0, 0.05], "images": i == 2}
+                r = c.post("/v1/jobs", json=tiny_scene(name=f"e2e-{i}", outputs=outputs),
                            headers={"Idempotency-Key": f"e2e-{i}"})
                 assert r.status_code == 202, r.text
                 ids.append(r.json()["id"])
@@ -83,6 +85,12 @@ def test_submit_run_succeed(db_url: str, tmp_path: Path) -> None:
             report = c.get(job["links"]["report"])
             assert report.status_code == 200 and isinstance(report.json(), dict)
             assert c.post(f"/v1/jobs/{ids[0]}/cancel").status_code == 409
+            images = c.get(f"/v1/jobs/{ids[2]}").json()["links"]["images"]
+            assert images, "the job rendered images"
+            png = c.get(images[0])
+            assert png.status_code == 200 and png.headers["content-type"] == "image/png"
+            assert png.content.startswith(b"\x89PNG")
+            assert c.get(f"/v1/jobs/{ids[2]}/images/nope.png").status_code == 404
             assert c.get("/v1/jobs/nope/result.h5").status_code == 404
             # Nothing but the published result stays in the job's directory.
             left = sorted(p.name for p in (data / "jobs" / ids[0]).iterdir())
