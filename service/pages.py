@@ -207,15 +207,28 @@ def _scores(report: dict[str, Any] | None, result: Path) -> dict[str, Any] | Non
 
 
 def _facts(report: dict[str, Any] | None) -> list[tuple[str, str]]:
-    """The report's top-level numbers and short strings, as (label, value) rows."""
+    """The report's numbers and short strings as (label, value) rows; small dicts of numbers
+    (particles, dt, ppe...) one level down become "particles fluid" and so on."""
     if not report:
         return []
-    rows = []
-    for k, v in report.items():
+    rows: list[tuple[str, str]] = []
+
+    def add(label: str, v: Any, depth: int) -> None:
         if isinstance(v, int | float | bool) or v is None:
-            rows.append((k.replace("_", " "), _number(v)))
+            rows.append((label, _number(v)))
         elif isinstance(v, str) and len(v) < 120:
-            rows.append((k.replace("_", " "), v))
+            rows.append((label, v))
+        elif isinstance(v, dict) and depth < 2 and 0 < len(v) <= 8:
+            for k, sub in v.items():
+                add(f"{label} {k}".replace("_", " "), sub, depth + 1)
+
+    for k, v in report.items():
+        if k in ("scene", "outputs", "scores", "phases_s", "wall_time_by_phase", "alpha"):
+            continue  # shown elsewhere on the page, or too long for a table row
+        add(k.replace("_", " "), v, 0)
+    alpha = report.get("alpha")
+    if isinstance(alpha, dict) and "value" in alpha:
+        rows.append(("alpha", f"{_number(alpha['value'])} ({alpha.get('mode', '')})"))
     return rows
 
 
@@ -223,7 +236,7 @@ def _phases(report: dict[str, Any] | None) -> list[tuple[str, float, float]]:
     """Wall time by phase, (name, seconds, share), from whichever key the report uses."""
     if not report:
         return []
-    for key in ("wall_time_by_phase", "phases", "wall_time", "timings"):
+    for key in ("phases_s", "wall_time_by_phase", "phases", "wall_time", "timings"):
         v = report.get(key)
         if isinstance(v, dict) and v and all(isinstance(x, int | float) for x in v.values()):
             total = sum(v.values()) or 1.0

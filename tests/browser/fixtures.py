@@ -40,10 +40,12 @@ def make_finished_job(store: JobStore, jobs_dir: Path) -> str:
     scene = SimpleNamespace(outputs=SimpleNamespace(images=True), observed=observed)
     out = finish_outputs(h5, result, scene=scene, inundation=grid, size=(320, 180))
     report = {
-        "particles": 1234,
+        # the shape engine.report writes
+        "particles": {"fluid": 1234, "wall": 800, "total": 2034},
+        "alpha": {"value": 0.0, "mode": "auto", "scores": {"0.0": 0.1}},
         "steps": 56,
-        "wall_seconds": 7.5,
-        "wall_time_by_phase": {"ppe": 4.0, "neighbours": 2.0, "other": 1.5},
+        "wall_s": 7.5,
+        "phases_s": {"ppe_solve": 4.0, "neighbours": 2.0, "output": 1.5},
         "outputs": out["report"],
     }
     (result / "report.json").write_text(json.dumps(report))

@@ -63,7 +63,8 @@ def test_job_page_shows_results(client: TestClient) -> None:
         assert got.status_code == 200 and got.content[:4] == b"\x89PNG"
     assert f'href="/v1/jobs/{job_id}/result.h5"' in html
     assert "Critical success index" in html and "Hit rate" in html
-    assert "ppe" in html and "1,234" in html
+    assert "ppe_solve" in html and "particles fluid" in html and "1,234" in html
+    assert "Wall time by phase" in html
     for name in ("result.xdmf", "inundation.geojson", "report.json"):
         assert f"/jobs/{job_id}/files/{name}" in html
         assert client.get(f"/jobs/{job_id}/files/{name}").status_code == 200
