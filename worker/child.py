@@ -19,7 +19,6 @@ import signal
 import time
 import traceback
 from multiprocessing.connection import Connection
-from multiprocessing.synchronize import Event
 from typing import Any
 
 PROGRESS_PERIOD = 0.2  # seconds between progress messages; the engine calls back every step
@@ -32,10 +31,10 @@ def _die_with_parent() -> None:
         libc = ctypes.CDLL("libc.so.6", use_errno=True)
         libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
     except (OSError, AttributeError):
-        pass  # not Linux: should_stop's parent check below still covers it, step by step
+        pass  # not Linux: should_stop's parent check covers it, step by step
 
 
-def serve_jobs(conn: Connection, stop: Event, parent_pid: int) -> None:
+def serve_jobs(conn: Connection, parent_pid: int) -> None:
     """The solver process's main function."""
     _die_with_parent()
     # Ctrl-C in a terminal reaches the whole process group; the worker decides what stops.
@@ -49,12 +48,12 @@ def serve_jobs(conn: Connection, stop: Event, parent_pid: int) -> None:
             spec = conn.recv()
             if spec is None:
                 return
-            conn.send(run_one(spec, conn, stop, parent_pid))
+            conn.send(run_one(spec, conn, parent_pid))
     except (EOFError, OSError):
         return  # the worker went away
 
 
-def run_one(spec: dict[str, Any], conn: Connection, stop: Event, parent_pid: int) -> tuple:
+def run_one(spec: dict[str, Any], conn: Connection, parent_pid: int) -> tuple:
     import engine
     from engine.progress import Progress
 
@@ -68,7 +67,9 @@ def run_one(spec: dict[str, Any], conn: Connection, stop: Event, parent_pid: int
             conn.send(("progress", float(p.time), int(p.step), p.eta_s))
 
     def should_stop() -> bool:
-        return stop.is_set() or os.getppid() != parent_pid
+        # Stopping a job is the worker's kill; this only catches a parent gone without
+        # PR_SET_PDEATHSIG (not Linux).
+        return os.getppid() != parent_pid
 
     try:
         engine.run(

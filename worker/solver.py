@@ -25,7 +25,6 @@ class Solver:
         self.name = name
         self.proc: mp.process.BaseProcess | None = None
         self.conn: Any = None
-        self.stop_flag: Any = None
         self.jobs = 0
 
     @property
@@ -37,8 +36,7 @@ class Solver:
 
     def _start(self) -> None:
         parent, child = _ctx.Pipe(duplex=True)
-        self.stop_flag = _ctx.Event()
-        self.proc = _ctx.Process(target=serve_jobs, args=(child, self.stop_flag, os.getpid()),
+        self.proc = _ctx.Process(target=serve_jobs, args=(child, os.getpid()),
                                  name=self.name, daemon=True)
         self.proc.start()
         child.close()  # ours is the other end; EOF on it means the process is gone
@@ -54,7 +52,6 @@ class Solver:
         if not self.alive() or self.jobs >= MAX_JOBS:
             self.retire()
             self._start()
-        self.stop_flag.clear()
         self.conn.send(spec)
         self.jobs += 1
 

@@ -177,7 +177,7 @@ def _conclude(db: Engine, settings: WorkerSettings, claim: Claim, final: tuple |
         jobdirs.clean_after_final(jobs_dir, claim.job_id)
         log.info("job %s failed: %s", claim.job_id, final[1])
         return Outcome.FAILED
-    if kind == "cancelled":  # the solver saw its stop flag or lost its parent
+    if kind == "cancelled":  # the solver lost its parent (should_stop)
         release(db, claim, "worker shut down", count_attempt=False)
         return Outcome.RELEASED
     # No final message: the child died (signal, out of memory). Worth another attempt.
