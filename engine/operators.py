@@ -62,9 +62,9 @@ def scalar_laplacian(pos, field, indptr, nbr, fij, volume, eta2):
 
 
 @nb.njit(cache=True, parallel=True)
-def divergence(pos, vel, indptr, nbr, fij, volume, is_fluid, towards):
+def divergence(pos, vel, indptr, nbr, fij, volume, is_fluid, div_wall):
     """<div u>_i = sum_j V (u_j - u_i) . grad_i W_ij over fluid neighbours j, plus the walls'
-    part -2 max(towards_i, 0), towards_i = V u^n_i . sum_{w wet} grad_i W_iw (engine.walls)."""
+    part div_wall_i (engine.walls.wall_divergence)."""
     n, dim = pos.shape
     out = np.zeros(n)
     for i in nb.prange(n):
@@ -76,7 +76,7 @@ def divergence(pos, vel, indptr, nbr, fij, volume, is_fluid, towards):
             f = fij[k]
             for a in range(dim):
                 acc += (vel[j, a] - vel[i, a]) * f * (pos[i, a] - pos[j, a])
-        out[i] = volume * acc - 2.0 * max(towards[i], 0.0)
+        out[i] = volume * acc + div_wall[i]
     return out
 
 

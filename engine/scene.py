@@ -124,7 +124,7 @@ class Scene(_Strict):
     still_water_level: float | None = Field(default=None, allow_inf_nan=False)
     structures: list[Structure] = Field(default_factory=list)
     dx: PositiveFloat
-    h_over_dx: float = Field(default=1.2, ge=0.9, le=1.6)
+    h_over_dx: float = Field(default=1.0, ge=0.9, le=1.6)
     duration: PositiveFloat
     time_step: TimeStep = Field(default_factory=lambda: TimeStep(cfl=0.25))
     alpha: float | Literal["auto"] = "auto"

@@ -29,6 +29,10 @@ from engine.ppe.solve import PressureSolver
 from engine.scene import Scene
 from engine.timestep import choose_dt
 
+# Leaving speed, in units of sqrt(g h), above which a wall stops pulling fluid back
+# (engine.walls.wall_divergence); 0.1 and 0.3 let the a/dx = 20 dam break blow up or not by
+# chance, 0.03 ran it through (RMS 0.049).
+U_RELEASE = 0.03
 DIAGNOSTICS = (
     "time",
     "dt",
@@ -105,6 +109,7 @@ class Simulation:
         self.rho_lattice = lattice_density(self.dim, sc.dx, self.h, self.rho0)
         self.gravity = np.asarray(sc.gravity_vector, dtype=np.float64)
         self.rho_g = self.rho0 * self.gravity
+        self.u_release = U_RELEASE * np.sqrt(np.linalg.norm(self.gravity) * self.h)
         self.nu = sc.nu
         self.beta = sc.free_surface.beta
         margin = (sc.wall_layers + 1) * sc.dx
@@ -171,10 +176,10 @@ class Simulation:
             tic = _lap(phases, "viscosity", tic)
 
         wet = walls.wet_walls(pos, is_fluid, nbrs.indptr, nbrs.nbr, self.wet_reach)
-        towards = walls.approach(pos, vel, is_fluid, wet, nbrs.indptr, nbrs.nbr, nbrs.fij,
-                                 self.volume)
+        div_wall = walls.wall_divergence(pos, vel, is_fluid, wet, nbrs.indptr, nbrs.nbr, nbrs.fij,
+                                         self.volume, self.u_release)
         div = divergence(pos, ustar, nbrs.indptr, nbrs.nbr, nbrs.fij, self.volume, is_fluid,
-                         towards)
+                         div_wall)
         source = (self.rho0 / dt) * div
         free = free_surface.detect(rho, nbrs.rho_wall, is_fluid, self.beta, self.rho_lattice)
         near_surface = active.any_neighbour(nbrs.indptr, nbrs.nbr, free)

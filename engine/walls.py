@@ -17,11 +17,14 @@ particle with suction then saw no wall beside it: not used.)
 Velocity (in the divergence of the PPE source, engine.operators.divergence): the walls absorb
 the gravity increment of the predictor (it is balanced by the hydrostatic mirror above) and
 mirror the particle's own velocity into the wall (a relative velocity of 2 u . n), so fluid
-moving into a wall sees a compression and the PPE stops it. Fluid moving off a wall sees
-nothing (no suction). Measured on the 2-D dam break (res 20): with this clamp it runs to
-T = 3.2; without it (the walls then exactly adjoint to the gradient, spectral radius 1.000 of
-the linearised step) the fluid stuck to the back wall and the run blew up at step 154; with
-no wall term at all the projection amplified a velocity into a corner by 7 % per step.
+moving into a wall sees a compression and the PPE stops it. For fluid leaving a wall the
+suction this gives is limited to a leaving speed of u_release (0.03 sqrt(g h)). Measured:
+- unlimited (walls exactly adjoint to the gradient: spectral radius 1.000 of the linearised
+  step of a still tank), the dam-break column stuck to the back wall and blew up at step 154;
+- with no suction at all, the still tank's corners amplified a leaving velocity by 7.6 % per
+  step and the tank blew up after ~300 steps;
+- the limit keeps the adjoint pair for the small motions of water at rest and lets a surge
+  leave the wall.
 """
 
 from __future__ import annotations
@@ -42,22 +45,30 @@ def mirror_jump(pos, rho_g, i, w):
 
 
 @nb.njit(cache=True, parallel=True)
-def approach(pos, vel, is_fluid, wet, indptr, nbr, fij, volume):
-    """towards_i = V u^n_i . sum_{w wet} grad_i W_iw: > 0 when fluid particle i moves into
-    the walls (the sum points into them)."""
+def wall_divergence(pos, vel, is_fluid, wet, indptr, nbr, fij, volume, u_release):
+    """The walls' part of the divergence of each fluid particle:
+        s_i = V sum_{w wet} grad_i W_iw (it points into the walls), u_n = u^n_i . s_i / |s_i|,
+        div_wall_i = -2 |s_i| max(u_n, -u_release)
+    (the mirrored relative velocity 2 u_n, limited for fluid leaving the wall)."""
     n, dim = pos.shape
     out = np.zeros(n)
     for i in nb.prange(n):
         if not is_fluid[i]:
             continue
-        acc = 0.0
+        s = np.zeros(dim)
         for k in range(indptr[i], indptr[i + 1]):
             j = nbr[k]
             if is_fluid[j] or not wet[j]:
                 continue
             for a in range(dim):
-                acc += vel[i, a] * fij[k] * (pos[i, a] - pos[j, a])
-        out[i] = volume * acc
+                s[a] += volume * fij[k] * (pos[i, a] - pos[j, a])
+        norm = 0.0
+        towards = 0.0
+        for a in range(dim):
+            norm += s[a] * s[a]
+            towards += vel[i, a] * s[a]
+        norm = np.sqrt(norm)
+        out[i] = -2.0 * max(towards, -norm * u_release)
     return out
 
 
