@@ -9,12 +9,40 @@ from typing import Any
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
+from pydantic import BaseModel, ConfigDict, Field
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 log = logging.getLogger("runup.api")
 
 PROBLEM_TYPE = "https://runup.dev/problems/"
 MEDIA_TYPE = "application/problem+json"
+
+
+class ProblemDocument(BaseModel):
+    """RFC 9457 problem details, as every error of this API is answered."""
+
+    model_config = ConfigDict(extra="allow")
+    type: str = "about:blank"
+    title: str
+    status: int
+    detail: str | None = None
+    instance: str | None = None
+    field: str | None = Field(default=None, description="The scene field at fault (422)")
+    errors: list[dict[str, str]] | None = Field(default=None, description="Every field error")
+
+
+def _doc(description: str) -> dict[str, Any]:
+    return {"description": description,
+            "content": {MEDIA_TYPE: {"schema": ProblemDocument.model_json_schema()}}}
+
+
+# For routers' `responses=`: documents the problem bodies in OpenAPI.
+PROBLEM_RESPONSES: dict[int | str, dict[str, Any]] = {
+    401: _doc("No X-API-Key (when API keys are configured)"),
+    403: _doc("Unknown API key"),
+    404: _doc("No such resource (or another key's)"),
+    422: _doc("Invalid request; `field` names the scene field"),
+}
 
 
 class Problem(Exception):

@@ -14,12 +14,12 @@ from sse_starlette import EventSourceResponse
 from engine.scene import Scene
 from service.auth import Owner
 from service.deps import AppSettings, Store
-from service.problems import Problem
+from service.problems import PROBLEM_RESPONSES, Problem
 from service.scenes import prepare
 from service.schemas import Job, JobPage, JobState, job_view
 from worker.store import IdempotencyConflict, is_final
 
-router = APIRouter(prefix="/v1/jobs", tags=["jobs"])
+router = APIRouter(prefix="/v1/jobs", tags=["jobs"], responses=PROBLEM_RESPONSES)
 
 EVENTS_POLL = 0.5  # seconds between looks at the job while streaming its events
 

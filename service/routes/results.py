@@ -13,11 +13,11 @@ from fastapi.responses import FileResponse
 
 from service.auth import Owner
 from service.deps import AppSettings, Store
-from service.problems import Problem
+from service.problems import PROBLEM_RESPONSES, Problem
 from worker import jobdirs
 from worker.schema import SUCCEEDED
 
-router = APIRouter(prefix="/v1/jobs/{job_id}", tags=["results"])
+router = APIRouter(prefix="/v1/jobs/{job_id}", tags=["results"], responses=PROBLEM_RESPONSES)
 
 IMAGE_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,200}$")
 

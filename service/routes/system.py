@@ -12,11 +12,12 @@ from engine.scene import Scene
 from service.auth import Owner
 from service.deps import AppSettings, Store
 from service.estimates import estimate
+from service.problems import PROBLEM_RESPONSES
 from service.scenes import resolve_terrains, scene_problem
 from service.schemas import EstimateOut
 from worker.schema import STATES
 
-router = APIRouter(tags=["system"])
+router = APIRouter(tags=["system"], responses=PROBLEM_RESPONSES)
 
 
 @router.post("/v1/estimates", response_model=EstimateOut)

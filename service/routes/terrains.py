@@ -11,13 +11,13 @@ from fastapi.concurrency import run_in_threadpool
 from engine.errors import TerrainError
 from service.auth import Owner
 from service.deps import AppSettings, Store
-from service.problems import Problem
+from service.problems import PROBLEM_RESPONSES, Problem
 from service.schemas import Terrain, terrain_view
 from service.terrain_check import NotAnStl, inspect_terrain
 from service.uploads import receive_file
 from worker.store import new_id
 
-router = APIRouter(prefix="/v1/terrains", tags=["terrains"])
+router = APIRouter(prefix="/v1/terrains", tags=["terrains"], responses=PROBLEM_RESPONSES)
 
 _UPLOAD_BODY = {
     "requestBody": {
