@@ -102,15 +102,19 @@ def run_scene(scene_data: dict | str, out: Path, max_particles: int | None) -> i
 
     import engine
     from engine.progress import Progress
+    from worker.eta import PaceEta
 
     scene = engine.load_scene(scene_data)
     out.mkdir(parents=True, exist_ok=True)
     bar = tqdm(total=scene.duration, unit="s", bar_format=(
         "{l_bar}{bar}| {n:.3f}/{total:.3f} s simulated [{elapsed}<{remaining}] {postfix}"))
 
+    pace = PaceEta()
+
     def progress(p: Progress) -> None:
         bar.n = min(p.time, scene.duration)
-        eta = f"{p.eta_s:.0f}s" if p.eta_s is not None else "?"
+        eta_s = p.eta_s if p.eta_s is not None else pace.eta(p.time, scene.duration)
+        eta = f"{eta_s:.0f}s" if eta_s is not None else "?"
         bar.set_postfix_str(f"step {p.step}, eta {eta}", refresh=False)
         bar.refresh()
 

@@ -19,6 +19,7 @@ from enum import Enum
 from sqlalchemy import Engine
 
 from worker import jobdirs
+from worker.eta import PaceEta
 from worker.leases import Claim, finish, heartbeat, release
 from worker.schema import CANCELLED, FAILED, SUCCEEDED
 from worker.settings import WorkerSettings
@@ -42,25 +43,6 @@ class _Progress:
     sim_time: float | None = None
     step: int | None = None
     eta_s: float | None = None
-
-
-class _Rate:
-    """ETA from this attempt's own pace, for when the engine cannot predict one yet."""
-
-    def __init__(self) -> None:
-        self.first: tuple[float, float] | None = None  # (simulated time, monotonic clock)
-
-    def eta(self, sim_time: float | None, duration: float) -> float | None:
-        if sim_time is None:
-            return None
-        now = time.monotonic()
-        if self.first is None:
-            self.first = (sim_time, now)
-            return None
-        t0, w0 = self.first
-        if sim_time <= t0 or now <= w0:
-            return None
-        return max(0.0, (now - w0) * (duration - sim_time) / (sim_time - t0))
 
 
 def heartbeat_period(lease_seconds: float) -> float:
@@ -89,7 +71,7 @@ def run_attempt(
     next_beat = started
     last_held = started  # when a heartbeat last confirmed the lease
     progress = _Progress()
-    rate = _Rate()
+    rate = PaceEta()
     duration = float(json.loads(claim.scene_json).get("duration", 0.0))
     final: tuple | None = None
     log.info("job %s attempt %d started (solver pid %s)", claim.job_id, claim.attempt,

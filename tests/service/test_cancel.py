@@ -24,6 +24,10 @@ def test_cancel_running_job_stops_solver(tmp_path: Path) -> None:
             url = f"/v1/jobs/{job['id']}"
             wait_for(lambda: c.get(url).json()["step"] > 0, timeout=60, period=0.1,
                      what="the solver to make progress")
+            running = wait_for(lambda: (j := c.get(url).json())["eta_s"] is not None and j,
+                               timeout=10, period=0.1, what="an ETA")
+            assert running["state"] == "running" and 0 < running["progress"] < 1
+            assert running["attempt"] == 1 and running["eta_s"] > 0
             solvers = solver_pids(worker.pid)
             assert solvers
             t0 = time.monotonic()
