@@ -98,8 +98,10 @@ def calibrate_alpha(scene: Scene) -> AlphaChoice:
         entry = cache[key]
         return AlphaChoice(entry["alpha"], entry["scores"], cached=True)
     tank = tank_scene(scene, dt)
-    scores = {str(a): score_alpha(tank, a) for a in CANDIDATES}
-    best = min(CANDIDATES, key=lambda a: scores[str(a)])
+    raw = {str(a): score_alpha(tank, a) for a in CANDIDATES}
+    best = min(CANDIDATES, key=lambda a: raw[str(a)])
+    # A candidate that blew up has no score (None in JSON, which has no infinity).
+    scores = {k: (v if math.isfinite(v) else None) for k, v in raw.items()}
     cache[key] = {"alpha": best, "scores": scores}
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + f".tmp{os.getpid()}")

@@ -27,6 +27,7 @@ def save_checkpoint(path: Path, state: State, meta: dict) -> None:
         velocity=state.velocity,
         pressure=state.pressure,
         kind=state.kind,
+        ident=state.ident,
         meta=np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8),
     )
     os.replace(tmp, path)
@@ -40,6 +41,7 @@ def load_checkpoint(path: Path) -> tuple[State, dict]:
             velocity=data["velocity"].copy(),
             pressure=data["pressure"].copy(),
             kind=data["kind"].copy(),
+            ident=data["ident"].copy(),
             time=float(meta["time"]),
             step=int(meta["step"]),
         )

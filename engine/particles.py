@@ -120,6 +120,12 @@ def build_particles(scene: Scene, max_particles: int | None = None) -> ParticleS
     obstacles = scene.obstacles.boxes
     parts, kinds = [], []
     model = None
+    # Obstacles first: where a thin obstacle is snapped onto a fluid lattice site, the
+    # de-duplication below keeps the wall particle.
+    for box in obstacles:
+        pts = _lattice_points(box, origin, dx)
+        parts.append(pts)
+        kinds.append(np.full(len(pts), WALL, dtype=np.int8))
     for box in scene.fluid.boxes:
         pts = _lattice_points(box, origin, dx)
         pts = pts[~_inside_any(pts, obstacles)]
@@ -135,10 +141,6 @@ def build_particles(scene: Scene, max_particles: int | None = None) -> ParticleS
         for walls in model.structure_walls.values():
             parts.append(walls)
             kinds.append(np.full(len(walls), STRUCTURE, dtype=np.int8))
-    for box in obstacles:
-        pts = _lattice_points(box, origin, dx)
-        parts.append(pts)
-        kinds.append(np.full(len(pts), WALL, dtype=np.int8))
     shell = _wall_shell(scene)
     parts.append(shell)
     kinds.append(np.full(len(shell), WALL, dtype=np.int8))

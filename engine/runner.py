@@ -92,6 +92,8 @@ def run(
     sim.dt_scale = meta["dt_scale"]
     watchdog = Watchdog(speed_limit=_speed_limit(scene, state), events=meta["events"])
     grid = _inundation(scene, particles.terrain)
+    fluid0 = state.kind == FLUID
+    grid.update(state.time, state.position[fluid0], state.velocity[fluid0], scene.dx)
     diagnostics = meta["diagnostics"]
     phases = defaultdict(float, meta["phases"])
     frame_times = sorted(set(scene.outputs.frames))
@@ -108,6 +110,7 @@ def run(
         stage_frame(sim.state.time)
     watchdog.snapshot(sim)
     step_wall0 = time.perf_counter()
+    t_start = sim.state.time
     steps_this_attempt = 0
     while sim.state.time < scene.duration - EPS_T:
         if should_stop is not None and should_stop():
@@ -148,7 +151,7 @@ def run(
             wall0 = time.perf_counter()
         if progress is not None:
             elapsed = time.perf_counter() - step_wall0
-            done = sim.state.time - state.time
+            done = sim.state.time - t_start
             eta = elapsed * (scene.duration - sim.state.time) / done if done > 0 else None
             progress(Progress(sim.state.time, scene.duration, step, elapsed, eta))
 

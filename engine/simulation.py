@@ -55,6 +55,7 @@ class State:
     velocity: np.ndarray
     pressure: np.ndarray
     kind: np.ndarray
+    ident: np.ndarray  # (N,) the particle's index in the initial model, kept through re-orderings
     time: float = 0.0
     step: int = 0
 
@@ -66,6 +67,7 @@ class State:
             velocity=np.zeros((n, d)),
             pressure=np.zeros(n),
             kind=particles.kind.copy(),
+            ident=np.arange(n, dtype=np.int64),
         )
 
     def arrays(self) -> dict[str, np.ndarray]:
@@ -74,6 +76,7 @@ class State:
             "velocity": self.velocity,
             "pressure": self.pressure,
             "kind": self.kind,
+            "ident": self.ident,
         }
 
     def permute(self, order: np.ndarray) -> None:
@@ -81,6 +84,7 @@ class State:
         self.velocity = self.velocity[order]
         self.pressure = self.pressure[order]
         self.kind = self.kind[order]
+        self.ident = self.ident[order]
 
 
 @dataclass
