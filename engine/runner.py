@@ -91,9 +91,15 @@ def run(
     sim = Simulation(scene, state, alpha=meta["alpha"]["value"])
     sim.dt_scale = meta["dt_scale"]
     watchdog = Watchdog(speed_limit=_speed_limit(scene, state), events=meta["events"])
-    grid = _inundation(scene, particles.terrain)
-    fluid0 = state.kind == FLUID
-    grid.update(state.time, state.position[fluid0], state.velocity[fluid0], scene.dx)
+    grid_path = ckpt.parent / (ckpt.name + ".inundation.h5") if ckpt else None
+    if grid_path is not None and grid_path.exists() and state.step > 0:
+        from engine.output.inundation import InundationGrid
+
+        grid = InundationGrid.read(grid_path)
+    else:
+        grid = _inundation(scene, particles.terrain)
+        fluid0 = state.kind == FLUID
+        grid.update(state.time, state.position[fluid0], state.velocity[fluid0], scene.dx)
     diagnostics = meta["diagnostics"]
     phases = defaultdict(float, meta["phases"])
     frame_times = sorted(set(scene.outputs.frames))
@@ -147,6 +153,9 @@ def run(
             meta.update(frames_done=frames_done, phases=dict(phases), dt_scale=sim.dt_scale,
                         time=sim.state.time, step=step,
                         wall_before=meta["wall_before"] + time.perf_counter() - wall0)
+            tmp_grid = grid_path.with_name(grid_path.name + f".tmp{os.getpid()}")
+            grid.write(tmp_grid)
+            os.replace(tmp_grid, grid_path)  # before the checkpoint that refers to it
             save_checkpoint(ckpt, sim.state, meta)
             wall0 = time.perf_counter()
         if progress is not None:
