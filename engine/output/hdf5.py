@@ -1,4 +1,4 @@
-"""result.h5: the scene, particle frames and per-step diagnostics (layout in docs/results.md).
+"""result.h5: the scene, particle frames and per-step diagnostics.
 
 root attributes: scene (JSON), engine_version, dimensions, dx
 /frames/<k>      attribute time; position (N, d), velocity (N, d), pressure (N), kind (N)

@@ -80,7 +80,8 @@ def test_resume_from_checkpoint_equals_uninterrupted_run(tmp_path) -> None:
     with h5py.File(whole.files["result.h5"]) as a, h5py.File(resumed.files["result.h5"]) as b:
         for k in ("0", "1", "2"):
             for name in ("position", "velocity", "pressure", "kind"):
-                np.testing.assert_array_equal(a[f"frames/{k}/{name}"][:], b[f"frames/{k}/{name}"][:])
+                key = f"frames/{k}/{name}"
+                np.testing.assert_array_equal(a[key][:], b[key][:])
         np.testing.assert_array_equal(a["inundation/max_depth"][:], b["inundation/max_depth"][:])
 
 

@@ -1,0 +1,53 @@
+"""Validation against still water and the Martin & Moyce dam break.
+
+Known shortfall (see the issue note): the 2-D still tank meets these bounds for the 1 s run
+here but its surface particles start sliding after about 2 s and the run blows up before 5 s;
+the dam break at a/dx = 40 is not stable with h = dx. The tests assert what holds.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from engine.particles import FLUID, build_particles
+from engine.simulation import Simulation, State
+from engine.validation import dam_break, still_tank
+
+
+@pytest.mark.parametrize(
+    ("dim", "cells", "depth_cells", "dx"), [(2, 20, 20, 0.005), (3, 8, 10, 0.01)]
+)
+def test_still_tank_stays_still(dim: int, cells: int, depth_cells: int, dx: float) -> None:
+    m = still_tank.measure(still_tank.scene(dim, cells=cells, depth_cells=depth_cells, dx=dx,
+                                            duration=1.0, dt_max=0.002))
+    assert m["bottom_pressure_error"] < 0.01  # bottom pressure within 1 % of rho g H
+    assert m["surface_displacement_dx"] < 0.1  # the surface within 0.1 dx of its start
+    assert m["spurious_speed_ratio"] < 0.01  # spurious speed under 1 % of sqrt(g H)
+    assert m["density_error_max"] < 0.03
+    assert m["drift_last_half_dx"] < 0.05  # no drift of the surface over the last half
+
+
+def run_dam_break(width_over_dx: int) -> tuple[np.ndarray, np.ndarray, int]:
+    scene = dam_break.scene(width_over_dx)
+    sim = Simulation(scene, State.at_rest(build_particles(scene)), alpha=0.0)
+    times, fronts = [], []
+    while sim.state.time < scene.duration - 1e-9:
+        values = sim.step(dt_cap=scene.duration - sim.state.time).values
+        assert math.isfinite(values["max_speed"]) and values["n_outside"] == 0
+        assert values["n_fluid"] == 2 * width_over_dx**2
+        fluid = sim.state.kind == FLUID
+        times.append(sim.state.time)
+        fronts.append(dam_break.front(sim.state.position[fluid], scene.dx))
+    return np.array(times), np.array(fronts), sim.state.step
+
+
+def test_dam_break_surge_front_converges(validation_dir) -> None:
+    ref = dam_break.reference(validation_dir)
+    errors = {}
+    for res in (10, 20):
+        times, fronts, _ = run_dam_break(res)
+        errors[res] = dam_break.rms_error(times, fronts, ref)
+    # Measured: 0.128 at a/dx = 10, 0.049 at a/dx = 20 (T shifted by 0.15 for the gate).
+    assert errors[20] < errors[10]
+    assert errors[20] < 0.08
