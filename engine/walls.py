@@ -96,12 +96,14 @@ def wet_walls(pos, is_fluid, indptr, nbr, reach):
 
 
 @nb.njit(cache=True, parallel=True)
-def stop_free_particles(vel, pos, free, is_fluid, indptr, nbr, fij):
-    """Remove the velocity into a wall of free-surface particles, in place.
+def stop_free_particles(vel, pos, free, is_fluid, indptr, nbr, fij, u_release):
+    """Limit the speed into a wall of free-surface particles to u_release, in place.
 
     Free-surface particles are Dirichlet rows of the PPE, so the wall term of the divergence
     that stops other fluid at a wall does not reach them: the thin tip of a dam-break surge
-    was driven into the floor. The wall normal is minus the direction of sum_w grad W_iw."""
+    was driven into the floor. The wall normal is minus the direction of sum_w grad W_iw.
+    Speeds below u_release are left alone: stopping those too made the surface particles
+    beside the walls of a still tank slide and the 2-D tank blow up after about 2 s."""
     n, dim = pos.shape
     for i in nb.prange(n):
         if not free[i]:
@@ -122,9 +124,9 @@ def stop_free_particles(vel, pos, free, is_fluid, indptr, nbr, fij):
         un = 0.0
         for a in range(dim):
             un -= vel[i, a] * s[a] / norm  # velocity along the normal n = -s / |s|
-        if un < 0.0:
+        if un < -u_release:
             for a in range(dim):
-                vel[i, a] += un * s[a] / norm
+                vel[i, a] += (un + u_release) * s[a] / norm
 
 
 @nb.njit(cache=True, parallel=True)
