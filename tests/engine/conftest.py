@@ -1,8 +1,10 @@
+import os
 from pathlib import Path
 
 import pytest
 
-VALIDATION = Path(__file__).resolve().parents[3] / "shared" / "validation"
+VALIDATION = Path(os.environ.get(
+    "RUNUP_VALIDATION_DIR", Path(__file__).resolve().parents[3] / "shared" / "validation"))
 
 
 @pytest.fixture(scope="session")
