@@ -12,6 +12,8 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from engine.neighbours import offset_cell
+
 
 @nb.njit(cache=True)
 def dilate_cells(occupied: np.ndarray, shape: np.ndarray, rings: int) -> np.ndarray:
@@ -28,19 +30,8 @@ def dilate_cells(occupied: np.ndarray, shape: np.ndarray, rings: int) -> np.ndar
             cc[a] = rem % shape[a]
             rem //= shape[a]
         for off in range(width**dim):
-            lin = 0
-            stride = 1
-            ok = True
-            o = off
-            for a in range(dim):
-                c = cc[a] + (o % width) - rings
-                o //= width
-                if c < 0 or c >= shape[a]:
-                    ok = False
-                    break
-                lin += c * stride
-                stride *= shape[a]
-            if ok:
+            lin = offset_cell(cc, off, shape, rings)
+            if lin >= 0:
                 out[lin] = True
     return out
 

@@ -76,6 +76,33 @@ def cell_order(pos: np.ndarray, grid: CellGrid) -> np.ndarray:
 
 
 @nb.njit(cache=True, inline="always")
+def dist2(pos, i, j):
+    """Squared distance between particles i and j."""
+    r2 = 0.0
+    for a in range(pos.shape[1]):
+        d = pos[i, a] - pos[j, a]
+        r2 += d * d
+    return r2
+
+
+@nb.njit(cache=True, inline="always")
+def offset_cell(cc, off, shape, rings):
+    """Linear index of the off-th cell of the (2 rings + 1)^d block around cell coordinates
+    cc (x fastest), or -1 where that cell is outside the grid."""
+    width = 2 * rings + 1
+    lin = 0
+    stride = 1
+    for a in range(shape.size):
+        c = cc[a] + (off % width) - rings
+        off //= width
+        if c < 0 or c >= shape[a]:
+            return -1
+        lin += c * stride
+        stride *= shape[a]
+    return lin
+
+
+@nb.njit(cache=True, inline="always")
 def _cell_coords(lin: int, shape: np.ndarray, out: np.ndarray) -> None:
     for a in range(shape.size):
         out[a] = lin % shape[a]
@@ -91,26 +118,12 @@ def _count(pos, cells, cell_start, order, shape, radius2):
         _cell_coords(cells[i], shape, cc)
         cnt = 0
         for off in range(3**dim):
-            lin = 0
-            stride = 1
-            ok = True
-            o = off
-            for a in range(dim):
-                c = cc[a] + (o % 3) - 1
-                o //= 3
-                if c < 0 or c >= shape[a]:
-                    ok = False
-                    break
-                lin += c * stride
-                stride *= shape[a]
-            if not ok:
+            lin = offset_cell(cc, off, shape, 1)
+            if lin < 0:
                 continue
             for k in range(cell_start[lin], cell_start[lin + 1]):
                 j = order[k]
-                r2 = 0.0
-                for a in range(dim):
-                    d = pos[i, a] - pos[j, a]
-                    r2 += d * d
+                r2 = dist2(pos, i, j)
                 if r2 < radius2:
                     cnt += 1
         counts[i] = cnt
@@ -131,26 +144,12 @@ def _fill(pos, cells, cell_start, order, shape, radius2, indptr, h, mass, is_wal
         dens = 0.0
         dens_wall = 0.0
         for off in range(3**dim):
-            lin = 0
-            stride = 1
-            ok = True
-            o = off
-            for a in range(dim):
-                c = cc[a] + (o % 3) - 1
-                o //= 3
-                if c < 0 or c >= shape[a]:
-                    ok = False
-                    break
-                lin += c * stride
-                stride *= shape[a]
-            if not ok:
+            lin = offset_cell(cc, off, shape, 1)
+            if lin < 0:
                 continue
             for k in range(cell_start[lin], cell_start[lin + 1]):
                 j = order[k]
-                r2 = 0.0
-                for a in range(dim):
-                    d = pos[i, a] - pos[j, a]
-                    r2 += d * d
+                r2 = dist2(pos, i, j)
                 if r2 < radius2:
                     r = np.sqrt(r2)
                     nbr[w] = j

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from engine.neighbours import dist2
 from engine.walls import mirror_jump
 
 
@@ -30,10 +31,7 @@ def vector_laplacian(pos, field, indptr, nbr, fij, volume, eta2):
             j = nbr[k]
             if j == i:
                 continue
-            r2 = 0.0
-            for a in range(dim):
-                d = pos[i, a] - pos[j, a]
-                r2 += d * d
+            r2 = dist2(pos, i, j)
             c = laplacian_weight(fij[k], r2, volume, eta2)
             for a in range(dim):
                 out[i, a] += c * (field[j, a] - field[i, a])
@@ -52,10 +50,7 @@ def scalar_laplacian(pos, field, indptr, nbr, fij, volume, eta2):
             j = nbr[k]
             if j == i:
                 continue
-            r2 = 0.0
-            for a in range(dim):
-                d = pos[i, a] - pos[j, a]
-                r2 += d * d
+            r2 = dist2(pos, i, j)
             acc += laplacian_weight(fij[k], r2, volume, eta2) * (field[j] - field[i])
         out[i] = acc
     return out

@@ -15,6 +15,7 @@ import numba as nb
 import numpy as np
 
 from engine.kernel import kernel
+from engine.neighbours import dist2
 
 A_COEFF = 2.0
 R_COEFF = 0.2
@@ -35,10 +36,7 @@ def shift_vectors(pos, vel, is_fluid, near_surface, indptr, nbr, fij, volume, h,
             j = nbr[k]
             if j == i:
                 continue
-            r2 = 0.0
-            for a in range(dim):
-                d = pos[i, a] - pos[j, a]
-                r2 += d * d
+            r2 = dist2(pos, i, j)
             wr = kernel(np.sqrt(r2), h, dim) / w_dx
             s = volume * fij[k] * (1.0 + R_COEFF * wr * wr * wr * wr)
             for a in range(dim):

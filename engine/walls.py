@@ -33,6 +33,7 @@ import numba as nb
 import numpy as np
 
 from engine.kernel import kernel
+from engine.neighbours import dist2
 
 
 @nb.njit(cache=True, inline="always")
@@ -85,10 +86,7 @@ def wet_walls(pos, is_fluid, indptr, nbr, reach):
             j = nbr[k]
             if not is_fluid[j]:
                 continue
-            r2 = 0.0
-            for a in range(dim):
-                d = pos[w, a] - pos[j, a]
-                r2 += d * d
+            r2 = dist2(pos, w, j)
             if r2 < reach2:
                 out[w] = True
                 break
@@ -147,10 +145,7 @@ def wall_pressure(pos, p, is_fluid, indptr, nbr, rho_g, h):
             pw = p[i] + mirror_jump(pos, rho_g, i, w)
             if pw < 0.0:
                 continue
-            r2 = 0.0
-            for a in range(dim):
-                d = pos[i, a] - pos[w, a]
-                r2 += d * d
+            r2 = dist2(pos, i, w)
             wgt = kernel(np.sqrt(r2), h, dim)
             num += wgt * pw
             den += wgt

@@ -23,6 +23,7 @@ import numba as nb
 import numpy as np
 import scipy.sparse as sp
 
+from engine.neighbours import dist2
 from engine.operators import laplacian_weight
 from engine.walls import mirror_jump
 
@@ -46,10 +47,7 @@ def _system(pos, indptr, nbr, fij, role, source, p_fixed, rho_g, wet, volume, et
                 continue
             if role[i] != UNKNOWN:
                 continue
-            r2 = 0.0
-            for a in range(dim):
-                d = pos[i, a] - pos[j, a]
-                r2 += d * d
+            r2 = dist2(pos, i, j)
             c = laplacian_weight(fij[k], r2, volume, eta2)
             if role[j] == WALL:
                 if not wet[j]:
