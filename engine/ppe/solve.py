@@ -21,7 +21,7 @@ import pyamg
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-AUTO_AMG_THRESHOLD = 20_000
+AUTO_AMG_THRESHOLD = 5_000
 
 
 @dataclass(frozen=True)
