@@ -218,8 +218,7 @@ class Simulation:
         tic = _lap(phases, "sums", tic)
 
         new_vel = np.where(is_fluid[:, None], ustar + dt * acc, 0.0)
-        walls.stop_free_particles(new_vel, pos, free, is_fluid, nbrs.indptr, nbrs.nbr, nbrs.fij,
-                                  self.u_release)
+        walls.stop_free_particles(new_vel, pos, free, is_fluid, nbrs.indptr, nbrs.nbr, nbrs.fij)
         shift = shifting.shift_vectors(pos, new_vel, is_fluid, near_surface, nbrs.indptr,
                                        nbrs.nbr, nbrs.fij, self.volume, self.h, sc.dx, dt)
         tic = _lap(phases, "shifting", tic)

@@ -94,14 +94,18 @@ def wet_walls(pos, is_fluid, indptr, nbr, reach):
 
 
 @nb.njit(cache=True, parallel=True)
-def stop_free_particles(vel, pos, free, is_fluid, indptr, nbr, fij, u_release):
-    """Limit the speed into a wall of free-surface particles to u_release, in place.
+def stop_free_particles(vel, pos, free, is_fluid, indptr, nbr, fij):
+    """Remove the velocity into a wall of free-surface particles, in place.
 
     Free-surface particles are Dirichlet rows of the PPE, so the wall term of the divergence
     that stops other fluid at a wall does not reach them: the thin tip of a dam-break surge
     was driven into the floor. The wall normal is minus the direction of sum_w grad W_iw.
-    Speeds below u_release are left alone: stopping those too made the surface particles
-    beside the walls of a still tank slide and the 2-D tank blow up after about 2 s."""
+    Measured trade-off (not solved): stopping every approach, as here, keeps still water over
+    the Monai terrain still for 1 s (the terrain test), but the free-surface particles beside
+    the side walls of the 2-D still tank start to slide after about 2 s and that tank blows
+    up before 5 s; letting slow approaches through at the lattice distance makes the tank
+    last 5 s (spurious speed 1.3 % of sqrt(gH)) but lets the Monai water reach 0.14 m/s and
+    sink 0.07 dx into the ground within 1 s."""
     n, dim = pos.shape
     for i in nb.prange(n):
         if not free[i]:
@@ -122,9 +126,9 @@ def stop_free_particles(vel, pos, free, is_fluid, indptr, nbr, fij, u_release):
         un = 0.0
         for a in range(dim):
             un -= vel[i, a] * s[a] / norm  # velocity along the normal n = -s / |s|
-        if un < -u_release:
+        if un < 0.0:
             for a in range(dim):
-                vel[i, a] += (un + u_release) * s[a] / norm
+                vel[i, a] += un * s[a] / norm
 
 
 @nb.njit(cache=True, parallel=True)

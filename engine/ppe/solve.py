@@ -83,11 +83,9 @@ class PressureSolver:
         return x, SolveStats(iterations, residual, setup, method)
 
     def _build(self, matrix: sp.csr_matrix) -> None:
-        clean = matrix.copy()
-        clean.eliminate_zeros()
-        clean.sort_indices()
+        ordered = matrix.sorted_indices()  # assemble() has dropped the zeros already
         self._hierarchy = pyamg.smoothed_aggregation_solver(
-            clean, symmetry="symmetric", max_coarse=500
+            ordered, symmetry="symmetric", max_coarse=500
         )
 
     def _cg(self, matrix, rhs, x0, preconditioner) -> tuple[np.ndarray, int]:

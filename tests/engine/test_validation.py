@@ -1,8 +1,8 @@
 """Validation against still water and the Martin & Moyce dam break.
 
-Known shortfall (docs/engine.md): the still tanks meet these bounds for the 1 s runs here;
-over 5 s the 2-D tank's spurious speed reaches 2.4 % of sqrt(gH) (over the 1 % asked for); the
-dam break at a/dx = 40 is not stable with h = dx. The tests assert what holds.
+Known shortfall (docs/engine.md): the still tanks meet these bounds for the 1 s runs here,
+not for the 5 s asked for (the 2-D tank's surface starts to slide after about 2 s); the dam
+break at a/dx = 40 is not stable with h = dx. The tests assert what holds.
 """
 
 import math
@@ -48,6 +48,6 @@ def test_dam_break_surge_front_converges(validation_dir) -> None:
     for res in (10, 20):
         times, fronts, _ = run_dam_break(res)
         errors[res] = dam_break.rms_error(times, fronts, ref)
-    # Measured: 0.118 at a/dx = 10, 0.050 at a/dx = 20 (T shifted by 0.15 for the gate).
+    # Measured: 0.128 at a/dx = 10, 0.049 at a/dx = 20 (T shifted by 0.15 for the gate).
     assert errors[20] < errors[10]
     assert errors[20] < 0.08
