@@ -18,19 +18,13 @@ from engine.neighbours import offset_cell
 @nb.njit(cache=True)
 def dilate_cells(occupied: np.ndarray, shape: np.ndarray, rings: int) -> np.ndarray:
     """Cells within `rings` cells (Chebyshev distance) of an occupied cell."""
-    dim = shape.size
     out = np.zeros(occupied.size, dtype=np.bool_)
     width = 2 * rings + 1
-    cc = np.empty(dim, dtype=np.int64)
     for lin0 in range(occupied.size):
         if not occupied[lin0]:
             continue
-        rem = lin0
-        for a in range(dim):
-            cc[a] = rem % shape[a]
-            rem //= shape[a]
-        for off in range(width**dim):
-            lin = offset_cell(cc, off, shape, rings)
+        for off in range(width**shape.size):
+            lin = offset_cell(lin0, off, shape, rings)
             if lin >= 0:
                 out[lin] = True
     return out

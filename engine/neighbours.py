@@ -86,14 +86,16 @@ def dist2(pos, i, j):
 
 
 @nb.njit(cache=True, inline="always")
-def offset_cell(cc, off, shape, rings):
-    """Linear index of the off-th cell of the (2 rings + 1)^d block around cell coordinates
-    cc (x fastest), or -1 where that cell is outside the grid."""
+def offset_cell(center, off, shape, rings):
+    """Linear index of the off-th cell of the (2 rings + 1)^d block around the cell with
+    linear index `center` (x fastest), or -1 where that cell is outside the grid."""
     width = 2 * rings + 1
     lin = 0
     stride = 1
+    rest = center
     for a in range(shape.size):
-        c = cc[a] + (off % width) - rings
+        c = rest % shape[a] + (off % width) - rings
+        rest //= shape[a]
         off //= width
         if c < 0 or c >= shape[a]:
             return -1
@@ -102,23 +104,14 @@ def offset_cell(cc, off, shape, rings):
     return lin
 
 
-@nb.njit(cache=True, inline="always")
-def _cell_coords(lin: int, shape: np.ndarray, out: np.ndarray) -> None:
-    for a in range(shape.size):
-        out[a] = lin % shape[a]
-        lin //= shape[a]
-
-
 @nb.njit(cache=True, parallel=True)
 def _count(pos, cells, cell_start, order, shape, radius2):
     n, dim = pos.shape
     counts = np.zeros(n, dtype=np.int64)
     for i in nb.prange(n):
-        cc = np.empty(dim, dtype=np.int64)
-        _cell_coords(cells[i], shape, cc)
         cnt = 0
         for off in range(3**dim):
-            lin = offset_cell(cc, off, shape, 1)
+            lin = offset_cell(cells[i], off, shape, 1)
             if lin < 0:
                 continue
             for k in range(cell_start[lin], cell_start[lin + 1]):
@@ -138,13 +131,11 @@ def _fill(pos, cells, cell_start, order, shape, radius2, indptr, h, mass, is_wal
     rho = np.empty(n, dtype=np.float64)
     rho_wall = np.empty(n, dtype=np.float64)
     for i in nb.prange(n):
-        cc = np.empty(dim, dtype=np.int64)
-        _cell_coords(cells[i], shape, cc)
         w = indptr[i]
         dens = 0.0
         dens_wall = 0.0
         for off in range(3**dim):
-            lin = offset_cell(cc, off, shape, 1)
+            lin = offset_cell(cells[i], off, shape, 1)
             if lin < 0:
                 continue
             for k in range(cell_start[lin], cell_start[lin + 1]):

@@ -2,8 +2,9 @@
 
 - "amg": conjugate gradients preconditioned by a pyamg smoothed-aggregation V-cycle. The
   hierarchy is expensive to build, so it is kept across steps and rebuilt only when the
-  particle ordering changes (`invalidate`) or when the iteration count has grown to twice what
-  it was right after the last setup (the matrix has drifted from the one it was built on).
+  particle ordering changes (`invalidate`) or when it no longer converges within twice the
+  iterations it needed right after its setup (the matrix has drifted from the one it was
+  built on).
 - "cg": conjugate gradients with a Jacobi (diagonal) preconditioner: no setup cost, more
   iterations; wins on small systems.
 - "auto": "cg" below `AUTO_AMG_THRESHOLD` unknowns, else "amg" (chosen by measurement, see
@@ -68,15 +69,19 @@ class PressureSolver:
         else:
             diag = matrix.diagonal()
             preconditioner = spla.LinearOperator(matrix.shape, matvec=lambda v: v / diag)
-        x, iterations = self._cg(matrix, rhs, x0, preconditioner)
+        # A reused hierarchy gets twice the iterations it needed when it was built; if that is
+        # not enough it has gone stale, and it is rebuilt and the solve continues from there
+        # (waiting for a full solve with a stale one cost 15 s on a 1.2e5 dam-break step).
+        cap = self.maxiter
         if method == "amg" and not setup:
-            stale = iterations > 2 * max(self._baseline_iterations or 1, 3)
-            if stale or iterations >= self.maxiter:
-                # The hierarchy has gone stale: rebuild it and solve again from here.
-                self._build(matrix)
-                setup = True
-                x, more = self._cg(matrix, rhs, x, self._hierarchy.aspreconditioner(cycle="V"))
-                iterations += more
+            cap = min(self.maxiter, 2 * max(self._baseline_iterations or 1, 3))
+        x, iterations, converged = self._cg(matrix, rhs, x0, preconditioner, cap)
+        if method == "amg" and not converged and not setup:
+            self._build(matrix)
+            setup = True
+            x, more, _ = self._cg(matrix, rhs, x, self._hierarchy.aspreconditioner(cycle="V"),
+                                  self.maxiter)
+            iterations += more
         if setup:
             self._baseline_iterations = iterations
         residual = float(np.linalg.norm(rhs - matrix @ x)) / bnorm
@@ -88,20 +93,20 @@ class PressureSolver:
             ordered, symmetry="symmetric", max_coarse=500
         )
 
-    def _cg(self, matrix, rhs, x0, preconditioner) -> tuple[np.ndarray, int]:
+    def _cg(self, matrix, rhs, x0, preconditioner, maxiter) -> tuple[np.ndarray, int, bool]:
         count = [0]
 
         def tick(_xk: np.ndarray) -> None:
             count[0] += 1
 
-        x, _info = spla.cg(
+        x, info = spla.cg(
             matrix,
             rhs,
             x0=x0,
             rtol=self.rtol,
             atol=0.0,
-            maxiter=self.maxiter,
+            maxiter=maxiter,
             M=preconditioner,
             callback=tick,
         )
-        return x, count[0]
+        return x, count[0], info == 0
