@@ -4,9 +4,10 @@ otherwise lets grow along streamlines and at the free surface.
 
     dr_i = -D_i grad C_i,   grad C_i = sum_j V grad_i W_ij (1 + R (W_ij / W(dx))^4),
     D_i = A h |u_i| dt,  A = 2,  R = 0.2,
-with walls counted in C (fluid is never shifted into a wall). Near the free surface only the
-component tangent to the surface is kept, so shifting does not smear the surface; isolated
-splash particles are not shifted. The shift is capped at `MAX_SHIFT` dx per step.
+with walls counted in C (fluid is never shifted into a wall). Particles at or next to the free
+surface are not shifted: keeping the tangential part there (Lind et al.) lifted the tip of a
+dam-break surge off the floor, where the walls dominate C. The shift is capped at `MAX_SHIFT`
+dx per step.
 """
 
 from __future__ import annotations
@@ -28,10 +29,9 @@ def shift_vectors(pos, vel, is_fluid, near_surface, indptr, nbr, fij, volume, h,
     out = np.zeros((n, dim))
     w_dx = kernel(dx, h, dim)
     for i in nb.prange(n):
-        if not is_fluid[i]:
+        if not is_fluid[i] or near_surface[i]:
             continue
         grad = np.zeros(dim)
-        fluid_grad = np.zeros(dim)
         for k in range(indptr[i], indptr[i + 1]):
             j = nbr[k]
             if j == i:
@@ -40,19 +40,13 @@ def shift_vectors(pos, vel, is_fluid, near_surface, indptr, nbr, fij, volume, h,
             wr = kernel(np.sqrt(r2), h, dim) / w_dx
             s = volume * fij[k] * (1.0 + R_COEFF * wr * wr * wr * wr)
             for a in range(dim):
-                g = s * (pos[i, a] - pos[j, a])
-                grad[a] += g
-                if is_fluid[j]:
-                    fluid_grad[a] += g
+                grad[a] += s * (pos[i, a] - pos[j, a])
         speed = 0.0
         for a in range(dim):
             speed += vel[i, a] * vel[i, a]
         coeff = -A_COEFF * h * np.sqrt(speed) * dt
         for a in range(dim):
             out[i, a] = coeff * grad[a]
-        if near_surface[i]:
-            out[i] = 0.0
-            continue
         mag = 0.0
         for a in range(dim):
             mag += out[i, a] * out[i, a]

@@ -32,7 +32,6 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from engine.kernel import kernel
 from engine.neighbours import dist2
 
 
@@ -129,30 +128,3 @@ def stop_free_particles(vel, pos, free, is_fluid, indptr, nbr, fij):
         if un < 0.0:
             for a in range(dim):
                 vel[i, a] += un * s[a] / norm
-
-
-@nb.njit(cache=True, parallel=True)
-def wall_pressure(pos, p, is_fluid, indptr, nbr, rho_g, h):
-    """Pressure of each wall particle for output and loads: the kernel-weighted mean of the
-    mirrored pressures seen from its fluid neighbours (Adami et al. 2012)."""
-    n, dim = pos.shape
-    out = np.zeros(n)
-    for w in nb.prange(n):
-        if is_fluid[w]:
-            continue
-        num = 0.0
-        den = 0.0
-        for k in range(indptr[w], indptr[w + 1]):
-            i = nbr[k]
-            if not is_fluid[i]:
-                continue
-            pw = p[i] + mirror_jump(pos, rho_g, i, w)
-            if pw < 0.0:
-                continue
-            r2 = dist2(pos, i, w)
-            wgt = kernel(np.sqrt(r2), h, dim)
-            num += wgt * pw
-            den += wgt
-        if den > 0.0:
-            out[w] = num / den
-    return out
