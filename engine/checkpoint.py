@@ -28,7 +28,8 @@ def save_checkpoint(path: Path, state: State, meta: dict) -> None:
         pressure=state.pressure,
         kind=state.kind,
         ident=state.ident,
-        meta=np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8),
+        meta=np.frombuffer(json.dumps({**meta, "effect_state": state.effects}).encode(),
+                           dtype=np.uint8),
     )
     os.replace(tmp, path)
 
@@ -44,6 +45,7 @@ def load_checkpoint(path: Path) -> tuple[State, dict]:
             ident=data["ident"].copy(),
             time=float(meta["time"]),
             step=int(meta["step"]),
+            effects=meta.pop("effect_state", {}),
         )
     return state, meta
 

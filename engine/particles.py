@@ -16,7 +16,8 @@ import numpy as np
 from engine.errors import SceneError
 from engine.scene import SIDES, Box, Scene
 
-FLUID, WALL, STRUCTURE = 0, 1, 2
+FLUID, WALL, STRUCTURE, BUFFER = 0, 1, 2, 3  # BUFFER: the inflow's (engine.effects.inflow)
+NO_GROUP = -1
 DEFAULT_MAX_PARTICLES = 5_000_000
 
 
@@ -25,6 +26,14 @@ class ParticleSet:
     position: np.ndarray  # (N, d)
     kind: np.ndarray  # (N,) int8: FLUID, WALL, STRUCTURE
     terrain: Any = None  # engine.terrain.model.TerrainModel for terrain scenes
+    # Wall particles of named obstacles and structures: group[k] indexes groups (NO_GROUP
+    # for the rest). A state's particle k of the initial model is group[state.ident[k]].
+    group: np.ndarray | None = None
+    groups: tuple[str, ...] = ()
+
+    def members(self, name: str) -> np.ndarray:
+        """Initial-model indices of the wall particles of a named obstacle or structure."""
+        return np.flatnonzero(self.group == self.groups.index(name))
 
     @property
     def n_fluid(self) -> int:
@@ -63,7 +72,8 @@ def _inside_any(points: np.ndarray, boxes: list[Box]) -> np.ndarray:
 
 
 def _wall_shell(scene: Scene) -> np.ndarray:
-    """Wall particles outside the closed sides of the domain box."""
+    """Wall particles outside the closed sides of the domain box; beyond the inflow side, the
+    continuation of the other sides' walls under and beside the inflow buffer."""
     d, dx, layers = scene.dimensions, scene.dx, scene.wall_layers
     lo, hi = np.asarray(scene.domain.min), np.asarray(scene.domain.max)
     n = np.rint((hi - lo) / dx).astype(int)
@@ -73,9 +83,12 @@ def _wall_shell(scene: Scene) -> np.ndarray:
     below, above = pts < lo, pts > hi
     outside_closed = np.zeros(pts.shape[0], dtype=bool)
     outside_open = np.zeros(pts.shape[0], dtype=bool)
+    inflow = scene.effects.inflow.side if scene.effects.inflow is not None else None
     for a in range(d):
         for sign, mask in (("-", below[:, a]), ("+", above[:, a])):
             side = f"{sign}{'xyz'[a]}"
+            if side == inflow:  # no wall, but the bed and sides go on under the buffer
+                continue
             if side in scene.domain.open_sides:
                 outside_open |= mask
             else:
@@ -118,40 +131,47 @@ def build_particles(scene: Scene, max_particles: int | None = None) -> ParticleS
     origin = np.asarray(scene.domain.min, dtype=np.float64)
     dx = scene.dx
     obstacles = scene.obstacles.boxes
-    parts, kinds = [], []
+    parts, kinds, groups = [], [], []
+    names: list[str] = []
     model = None
+
+    def add(points: np.ndarray, kind: int, name: str | None = None) -> None:
+        parts.append(points)
+        kinds.append(np.full(len(points), kind, dtype=np.int8))
+        if name is not None:
+            names.append(name)
+        groups.append(np.full(len(points), len(names) - 1 if name else NO_GROUP, np.int16))
+
     # Obstacles first: where a thin obstacle is snapped onto a fluid lattice site, the
     # de-duplication below keeps the wall particle.
     for box in obstacles:
-        pts = _lattice_points(box, origin, dx)
-        parts.append(pts)
-        kinds.append(np.full(len(pts), WALL, dtype=np.int8))
+        add(_lattice_points(box, origin, dx), WALL, box.name)
     for box in scene.fluid.boxes:
         pts = _lattice_points(box, origin, dx)
-        pts = pts[~_inside_any(pts, obstacles)]
-        parts.append(pts)
-        kinds.append(np.full(len(pts), FLUID, dtype=np.int8))
+        add(pts[~_inside_any(pts, obstacles)], FLUID)
     if scene.terrain is not None:
         from engine.terrain.model import build_terrain_model
 
         model = build_terrain_model(scene)
-        parts += [model.fluid, model.wall]
-        kinds += [np.full(len(model.fluid), FLUID, np.int8),
-                  np.full(len(model.wall), WALL, np.int8)]
-        for walls in model.structure_walls.values():
-            parts.append(walls)
-            kinds.append(np.full(len(walls), STRUCTURE, dtype=np.int8))
-    shell = _wall_shell(scene)
-    parts.append(shell)
-    kinds.append(np.full(len(shell), WALL, dtype=np.int8))
+        add(model.fluid, FLUID)
+        add(model.wall, WALL)
+        for name, walls in model.structure_walls.items():
+            add(walls, STRUCTURE, name)
+    add(_wall_shell(scene), WALL)
+    if scene.effects.inflow is not None:
+        from engine.effects.inflow import buffer_bed
+
+        add(buffer_bed(scene, model), WALL)
     position = np.concatenate(parts).astype(np.float64)
     kind = np.concatenate(kinds)
+    group = np.concatenate(groups)
     # Several fluid boxes may overlap: keep one particle per lattice site.
     key = np.rint((position - origin) / dx - 0.5).astype(np.int64)
     _, first = np.unique(key, axis=0, return_index=True)
     first.sort()
-    position, kind = position[first], kind[first]
+    position, kind, group = position[first], kind[first], group[first]
     if not np.any(kind == FLUID):
         raise SceneError("fluid", "no fluid particles were created (fluid boxes lie inside "
                          "obstacles or are empty at this dx)")
-    return ParticleSet(position=position, kind=kind, terrain=model)
+    return ParticleSet(position=position, kind=kind, terrain=model, group=group,
+                       groups=tuple(names))

@@ -8,9 +8,6 @@ from engine import __version__
 from engine.particles import FLUID, ParticleSet
 from engine.scene import Scene
 
-# Phases that belong to an opt-in effect, reported with the effect's name.
-EFFECT_PHASES = {"viscosity": "viscosity"}
-
 
 def _stats(values: list[float]) -> dict[str, float]:
     if not values:
@@ -28,14 +25,15 @@ def build_report(
     wall: float,
     events: list[dict],
     outputs: dict,
+    effects: dict[str, dict],
 ) -> dict:
+    """effects: each enabled effect's summary; its wall time is the phase of its name."""
     steps = len(diagnostics["dt"])
     stepping = sum(phases.values())
     effects = {
-        name: {"wall_s": phases.get(phase, 0.0),
-               "share": phases.get(phase, 0.0) / stepping if stepping else 0.0}
-        for name, phase in EFFECT_PHASES.items()
-        if getattr(scene.effects, name) is not None
+        name: {"wall_s": phases.get(name, 0.0),
+               "share": phases.get(name, 0.0) / stepping if stepping else 0.0, **summary}
+        for name, summary in effects.items()
     }
     n_fluid = int(np.count_nonzero(particles.kind == FLUID))
     return {

@@ -28,7 +28,7 @@ from engine.particles import FLUID, build_particles
 from engine.progress import Progress, Result
 from engine.report import build_report
 from engine.scene import Scene, load_scene
-from engine.simulation import DIAGNOSTICS, Simulation, State
+from engine.simulation import Simulation, State
 from engine.watchdog import SPEED_FACTOR, Watchdog
 
 EPS_T = 1e-9
@@ -79,7 +79,7 @@ def run(
         state, meta = load_checkpoint(ckpt)
     else:
         state = State.at_rest(particles)
-        meta = {"frames_done": 0, "diagnostics": {k: [] for k in DIAGNOSTICS},
+        meta = {"frames_done": 0, "diagnostics": {},
                 "phases": {}, "cfl_violations": 0, "dt_scale": 1.0, "events": [],
                 "wall_before": 0.0, "compile_s": None}
         if scene.alpha == "auto":
@@ -88,9 +88,12 @@ def run(
                              "cached": choice.cached}
         else:
             meta["alpha"] = {"value": float(scene.alpha), "mode": "given"}
-    sim = Simulation(scene, state, alpha=meta["alpha"]["value"])
+    sim = Simulation(scene, state, alpha=meta["alpha"]["value"], particles=particles)
     sim.dt_scale = meta["dt_scale"]
     watchdog = Watchdog(speed_limit=_speed_limit(scene, state), events=meta["events"])
+    diagnostics = meta["diagnostics"]
+    for k in sim.diagnostic_names:
+        diagnostics.setdefault(k, [])
     grid_path = ckpt.parent / (ckpt.name + ".inundation.h5") if ckpt else None
     if grid_path is not None and grid_path.exists() and state.step > 0:
         from engine.output.inundation import InundationGrid
@@ -100,7 +103,6 @@ def run(
         grid = _inundation(scene, particles.terrain)
         fluid0 = state.kind == FLUID
         grid.update(state.time, state.position[fluid0], state.velocity[fluid0], scene.dx)
-    diagnostics = meta["diagnostics"]
     phases = defaultdict(float, meta["phases"])
     frame_times = sorted(set(scene.outputs.frames))
     frames_done = meta["frames_done"]
@@ -132,7 +134,7 @@ def run(
         if not watchdog.after_step(sim, record.values):
             continue
         steps_this_attempt += 1
-        for k in DIAGNOSTICS:
+        for k in diagnostics:
             diagnostics[k].append(float(record.values[k]))
         for k, v in record.phases.items():
             phases[k] += v
@@ -168,13 +170,14 @@ def run(
     files = {"result.h5": write_result(
         out / "result.h5", scene_json=scene.model_dump_json(), engine_version=__version__,
         dimensions=scene.dimensions, dx=scene.dx, frames=stage.frames(frames_done),
-        diagnostics=diagnostics)}
+        diagnostics=diagnostics, effects={e.name: e.results(sim) for e in sim.effects})}
     from engine.output.products import finish_outputs
 
     products = finish_outputs(files["result.h5"], out, scene=scene, inundation=grid)
     files.update(products["files"])
     report = build_report(scene, particles, meta, diagnostics, dict(phases), wall,
-                          watchdog.events, products["report"])
+                          watchdog.events, products["report"],
+                          {e.name: e.summary(sim) for e in sim.effects})
     report_path = out / "report.json"
     tmp = report_path.with_name(f"report.json.tmp{os.getpid()}")
     tmp.write_text(json.dumps(report, indent=1))

@@ -51,8 +51,28 @@ class Domain(Box):
     )
 
 
+class Breakable(_Strict):
+    """A structure fails where the pressure averaged over a patch of its surface (square, side
+    `patch` metres) stays above `pressure` (Pa) for `duration` seconds."""
+
+    pressure: PositiveFloat
+    duration: float = Field(default=0.0, ge=0, allow_inf_nan=False)
+    patch: PositiveFloat
+
+
+class Obstacle(Box):
+    """A solid box; named, it can carry loads or be breakable."""
+
+    name: str | None = Field(default=None, min_length=1, max_length=100)
+    breakable: Breakable | None = None
+
+
 class BoxList(_Strict):
     boxes: list[Box] = Field(default_factory=list)
+
+
+class ObstacleList(_Strict):
+    boxes: list[Obstacle] = Field(default_factory=list)
 
 
 class TimeStep(_Strict):
@@ -76,12 +96,100 @@ class TimeStep(_Strict):
 
 
 class Viscosity(_Strict):
-    model: Literal["laminar"] = "laminar"
+    """Laminar viscosity nu, or "sps": nu plus a Smagorinsky sub-particle-scale eddy viscosity
+    (C_s dx)^2 |S| (Gotoh, Shibahara & Sakai 2001; Lo & Shao 2002)."""
+
+    model: Literal["laminar", "sps"] = "laminar"
     nu: float = Field(default=1e-6, ge=0, allow_inf_nan=False)
+    smagorinsky: float = Field(default=0.12, gt=0, le=0.5, description="C_s of the sps model")
+
+
+class Solitary(_Strict):
+    """A solitary wave of the given amplitude on still water of the given depth, its crest at
+    the inflow side at time `crest_time`."""
+
+    amplitude: PositiveFloat
+    depth: PositiveFloat
+    crest_time: float = Field(default=0.0, allow_inf_nan=False)
+
+
+HorizontalSide = Literal["-x", "+x", "-y", "+y"]
+
+
+class Inflow(_Strict):
+    """Water entering through one side of the domain, from a buffer zone of particles that
+    move with a prescribed velocity up to a prescribed surface (engine.effects.inflow).
+
+    One of: a constant stream (`height`, `velocity`); a `series` of [t, eta] or [t, eta, u]
+    rows; a `file` with those columns; a `solitary` wave. `height` and eta are surface
+    elevations above the still-water level (above the bed at that side when the scene has no
+    still-water level). Velocities point into the domain; when only eta is given, u follows
+    from long-wave theory, u = 2 (sqrt(g (d + eta)) - sqrt(g d)) with d the still depth."""
+
+    side: HorizontalSide
+    height: float | None = Field(default=None, allow_inf_nan=False)
+    velocity: float | None = Field(default=None, allow_inf_nan=False)
+    series: list[list[Annotated[float, Field(allow_inf_nan=False)]]] | None = None
+    file: str | None = Field(default=None, min_length=1)
+    solitary: Solitary | None = None
+
+    @model_validator(mode="after")
+    def _one_source(self) -> Inflow:
+        given = [name for name in ("series", "file", "solitary")
+                 if getattr(self, name) is not None]
+        if self.height is not None or self.velocity is not None:
+            if self.height is None or self.velocity is None:
+                raise ValueError("a constant inflow needs both 'height' and 'velocity'")
+            given.append("height/velocity")
+        if len(given) != 1:
+            raise ValueError("give exactly one of height/velocity, series, file or solitary"
+                             + (f" (got {', '.join(given)})" if given else ""))
+        if self.series is not None:
+            if len(self.series) < 2:
+                raise ValueError("series: at least two rows [t, eta] or [t, eta, u]")
+            widths = {len(row) for row in self.series}
+            if not widths <= {2, 3} or len(widths) != 1:
+                raise ValueError("series: every row is [t, eta] or every row is [t, eta, u]")
+            times = [row[0] for row in self.series]
+            if any(b <= a for a, b in zip(times, times[1:], strict=False)):
+                raise ValueError("series: times must increase")
+        return self
+
+
+class Gauge(_Strict):
+    name: str = Field(min_length=1, max_length=100)
+    at: Vector = Field(description="horizontal position: [x] in 2-D, [x, y] in 3-D")
+
+
+class Gauges(_Strict):
+    """Water-surface elevation and depth-averaged velocity at fixed horizontal points."""
+
+    points: list[Gauge] = Field(min_length=1)
+    interval: PositiveFloat = Field(default=0.05, description="sampling interval, s")
+
+
+class Loads(_Strict):
+    """Pressure force and moment time series on named targets: a closed domain side
+    ("-x", "+x", ...), a named obstacle box, or a structure."""
+
+    targets: list[str] = Field(min_length=1)
+    interval: PositiveFloat = Field(default=0.05, description="sampling interval, s")
+
+
+class LeveeFailure(_Strict):
+    """Breakable structures (a structure or named obstacle with `breakable` set) whose wall
+    particles turn into fluid where the pressure on them, averaged over a patch, stays above
+    the threshold for the given duration."""
+
+    structures: list[str] = Field(min_length=1)
 
 
 class Effects(_Strict):
     viscosity: Viscosity | None = None
+    inflow: Inflow | None = None
+    gauges: Gauges | None = None
+    loads: Loads | None = None
+    levee_failure: LeveeFailure | None = None
 
 
 class FreeSurface(_Strict):
@@ -111,6 +219,7 @@ class Terrain(_Strict):
 class Structure(_Strict):
     name: str = Field(min_length=1)
     stl: str = Field(min_length=1)
+    breakable: Breakable | None = None
 
 
 class Scene(_Strict):
@@ -119,7 +228,7 @@ class Scene(_Strict):
     dimensions: Literal[2, 3]
     domain: Domain
     fluid: BoxList = Field(default_factory=BoxList)
-    obstacles: BoxList = Field(default_factory=BoxList)
+    obstacles: ObstacleList = Field(default_factory=ObstacleList)
     terrain: Terrain | None = None
     still_water_level: float | None = Field(default=None, allow_inf_nan=False)
     structures: list[Structure] = Field(default_factory=list)
@@ -165,7 +274,44 @@ class Scene(_Strict):
             raise ValueError("outputs.frames: a frame time lies after the duration")
         if self.time_step.max is not None and self.time_step.max > self.duration:
             raise ValueError("time_step.max exceeds the duration")
+        self._check_names()
+        self._check_effects()
         return self
+
+    def _check_names(self) -> None:
+        names = [b.name for b in self.obstacles.boxes if b.name] + [s.name for s in self.structures]
+        dup = sorted({n for n in names if names.count(n) > 1})
+        if dup:
+            raise ValueError(f"obstacles/structures: names must be unique ({', '.join(dup)})")
+        if any(n in SIDES for n in names):
+            raise ValueError("obstacles/structures: a name may not be a side name like '+x'")
+
+    def _check_effects(self) -> None:
+        fx, d = self.effects, self.dimensions
+        if fx.inflow is not None and fx.inflow.side in self.domain.open_sides:
+            raise ValueError("effects.inflow.side: the inflow side cannot also be open")
+        if fx.gauges is not None:
+            for k, g in enumerate(fx.gauges.points):
+                if len(g.at) != d - 1:
+                    raise ValueError(f"effects.gauges.points[{k}].at: {d - 1} components")
+                if not all(lo <= c <= hi for c, lo, hi in
+                           zip(g.at, self.domain.min, self.domain.max, strict=False)):
+                    raise ValueError(f"effects.gauges.points[{k}] lies outside the domain")
+        named = {b.name: b for b in self.obstacles.boxes if b.name}
+        named.update({s.name: s for s in self.structures})
+        if fx.loads is not None:
+            closed = [s for s in SIDES[: 2 * d] if s not in self.domain.open_sides]
+            for t in fx.loads.targets:
+                if t not in named and t not in closed:
+                    raise ValueError(f"effects.loads.targets: {t!r} is neither a closed side "
+                                     "nor a named obstacle or structure")
+        if fx.levee_failure is not None:
+            for t in fx.levee_failure.structures:
+                if t not in named:
+                    raise ValueError(f"effects.levee_failure.structures: no structure {t!r}")
+                if named[t].breakable is None:
+                    raise ValueError(f"effects.levee_failure.structures: {t!r} has no "
+                                     "'breakable' settings")
 
     # Derived quantities used across the engine
     @property

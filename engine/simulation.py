@@ -20,9 +20,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from engine import active, free_surface, shifting, walls
+from engine.effects import Effect, StepContext, build_effects
 from engine.kernel import kernel
 from engine.neighbours import CellGrid, cell_index, find_neighbours
-from engine.operators import divergence, pressure_acceleration, vector_laplacian
+from engine.operators import divergence, pressure_acceleration
 from engine.particles import FLUID, ParticleSet
 from engine.ppe.assemble import DIRICHLET, UNKNOWN, WALL, assemble
 from engine.ppe.solve import PressureSolver
@@ -47,6 +48,7 @@ DIAGNOSTICS = (
     "n_active",
     "n_outside",
 )
+HOOKS = ("predict", "before_solve", "before_move", "after_move")
 
 
 @dataclass
@@ -58,6 +60,7 @@ class State:
     ident: np.ndarray  # (N,) the particle's index in the initial model, kept through re-orderings
     time: float = 0.0
     step: int = 0
+    effects: dict = field(default_factory=dict)  # effect name -> its JSON-serialisable state
 
     @classmethod
     def at_rest(cls, particles: ParticleSet) -> State:
@@ -80,11 +83,20 @@ class State:
         }
 
     def permute(self, order: np.ndarray) -> None:
+        """Re-order the particles, or keep a subset of them (order a subset of indices)."""
         self.position = self.position[order]
         self.velocity = self.velocity[order]
         self.pressure = self.pressure[order]
         self.kind = self.kind[order]
         self.ident = self.ident[order]
+
+    def append(self, position: np.ndarray, velocity: np.ndarray, pressure: np.ndarray,
+               kind: int, ident: np.ndarray) -> None:
+        self.position = np.concatenate([self.position, position])
+        self.velocity = np.concatenate([self.velocity, velocity])
+        self.pressure = np.concatenate([self.pressure, pressure])
+        self.kind = np.concatenate([self.kind, np.full(len(position), kind, self.kind.dtype)])
+        self.ident = np.concatenate([self.ident, ident.astype(self.ident.dtype)])
 
 
 @dataclass
@@ -99,6 +111,8 @@ class Simulation:
     scene: Scene
     state: State
     alpha: float
+    particles: ParticleSet | None = None  # the initial model (terrain, wall groups) for effects
+    effects: list[Effect] | None = None  # default: the scene's enabled effects
     solver: PressureSolver = field(init=False)
 
     def __post_init__(self) -> None:
@@ -114,27 +128,60 @@ class Simulation:
         self.gravity = np.asarray(sc.gravity_vector, dtype=np.float64)
         self.rho_g = self.rho0 * self.gravity
         self.u_release = U_RELEASE * np.sqrt(np.linalg.norm(self.gravity) * self.h)
-        self.nu = sc.nu
         self.beta = sc.free_surface.beta
         margin = (sc.wall_layers + 1) * sc.dx
         self.lo = np.asarray(sc.domain.min, dtype=np.float64)
         self.hi = np.asarray(sc.domain.max, dtype=np.float64)
+        # Fluid beyond a closed side has gone through a wall; beyond an open or inflow side
+        # it is the effects' business (removed, or taken into the inflow buffer).
+        inflow = sc.effects.inflow.side if sc.effects.inflow is not None else None
+        unwalled = set(sc.domain.open_sides) | {inflow}
+        self.closed_lo = np.array([-np.inf if f"-{'xyz'[a]}" in unwalled else self.lo[a]
+                                   for a in range(self.dim)])
+        self.closed_hi = np.array([np.inf if f"+{'xyz'[a]}" in unwalled else self.hi[a]
+                                   for a in range(self.dim)])
         self.grid = CellGrid.covering(self.lo - margin, self.hi + margin, sc.support)
         self.solver = PressureSolver(sc.solver.method, sc.solver.rtol, sc.solver.maxiter)
         self.body_accel = float(np.linalg.norm(self.gravity))
         self.dt_scale = 1.0  # lowered by the watchdog after a blow-up
         self._cold = not np.any(self.state.pressure)
+        if self.effects is None:
+            self.effects = build_effects(sc, self.particles)
+        self._hooks = {h: [e for e in self.effects if e.overrides(h)] for h in HOOKS}
+        self._water_kinds = (FLUID, *(k for e in self.effects for k in e.water_kinds))
+        for effect in self.effects:
+            effect.attach(self)
         self.rebuild()
+
+    @property
+    def diagnostic_names(self) -> tuple[str, ...]:
+        extra = tuple(k for e in self.effects for k in e.values(self))
+        return DIAGNOSTICS + extra
+
+    def water(self, kind: np.ndarray) -> np.ndarray:
+        """Particles summed as water: fluid, and the inflow buffer when there is one."""
+        if len(self._water_kinds) == 1:
+            return kind == FLUID
+        return np.isin(kind, self._water_kinds)
+
+    def _run_hooks(self, hook: str, ctx: StepContext, phases: dict[str, float],
+                   tic: float) -> tuple[bool, float]:
+        changed = False
+        for effect in self._hooks[hook]:
+            changed |= bool(getattr(effect, hook)(self, ctx))
+            tic = _lap(phases, effect.name, tic)
+        return changed, tic
 
     # ---- ordering and the active set -------------------------------------------------------
     def rebuild(self) -> None:
         """Re-order particles by cell with the active ones first, and fix the active set."""
         st, grid = self.state, self.grid
         cells = cell_index(st.position, grid.origin, grid.size, grid.shape)
-        fluid_cells = active.occupied_cells(cells[st.kind == FLUID], grid.n_cells)
+        water = self.water(st.kind)
+        fluid_cells = active.occupied_cells(cells[water], grid.n_cells)
         near = active.dilate_cells(fluid_cells, grid.shape, 2)
         self._trigger = active.dilate_cells(fluid_cells, grid.shape, 1)
-        is_active = (st.kind == FLUID) | near[cells]
+        is_active = water | near[cells]
         # Stable sort by (inactive, cell): active particles first, each block in cell order.
         key = np.where(is_active, cells, cells + grid.n_cells)
         order = np.argsort(key, kind="stable")
@@ -154,13 +201,13 @@ class Simulation:
         n = self.n_active
         pos = st.position[:n]
         cells = cell_index(pos, self.grid.origin, self.grid.size, self.grid.shape)
-        is_fluid = st.kind[:n] == FLUID
-        if self._needs_rebuild(cells, is_fluid):
+        water = self.water(st.kind[:n])
+        if self._needs_rebuild(cells, water):
             self.rebuild()
             n = self.n_active
             pos = st.position[:n]
-            is_fluid = st.kind[:n] == FLUID
-        nbrs = find_neighbours(pos, self.grid, self.h, self.mass, ~is_fluid)
+            water = self.water(st.kind[:n])
+        nbrs = find_neighbours(pos, self.grid, self.h, self.mass, ~water)
         rho = nbrs.rho
         tic = _lap(phases, "neighbours", tic)
 
@@ -168,41 +215,41 @@ class Simulation:
         speed = np.sqrt(np.einsum("ij,ij->i", vel, vel))
         choice = choose_dt(sc, float(speed.max(initial=0.0)), self.body_accel)
         dt = min(choice.dt * self.dt_scale, dt_cap)
+        ctx = StepContext(n=n, dt=dt, pos=pos, vel=vel, water=water, nbrs=nbrs)
 
-        # Predictor: u* = u + dt (nu lap u + g) on fluid; walls rest.
-        ustar = vel.copy()
-        ustar[is_fluid] += dt * self.gravity
+        # Predictor: u* = u + dt g on water (plus the effects' terms); walls rest.
+        ctx.ustar = vel.copy()
+        ctx.ustar[water] += dt * self.gravity
         tic = _lap(phases, "sums", tic)
-        if self.nu > 0.0:  # the viscosity effect: no kernel launched when it is off
-            lap_u = vector_laplacian(pos, vel, nbrs.indptr, nbrs.nbr, nbrs.fij, self.volume,
-                                     self.eta2)
-            ustar[is_fluid] += dt * self.nu * lap_u[is_fluid]
-            tic = _lap(phases, "viscosity", tic)
+        _, tic = self._run_hooks("predict", ctx, phases, tic)
+        ustar = ctx.ustar
 
-        wet = walls.wet_walls(pos, is_fluid, nbrs.indptr, nbrs.nbr, self.wet_reach)
-        div_wall = walls.wall_divergence(pos, vel, is_fluid, wet, nbrs.indptr, nbrs.nbr, nbrs.fij,
+        wet = walls.wet_walls(pos, water, nbrs.indptr, nbrs.nbr, self.wet_reach)
+        div_wall = walls.wall_divergence(pos, vel, water, wet, nbrs.indptr, nbrs.nbr, nbrs.fij,
                                          self.volume, self.u_release)
-        div = divergence(pos, ustar, nbrs.indptr, nbrs.nbr, nbrs.fij, self.volume, is_fluid,
+        div = divergence(pos, ustar, nbrs.indptr, nbrs.nbr, nbrs.fij, self.volume, water,
                          div_wall)
         source = (self.rho0 / dt) * div
-        free = free_surface.detect(rho, nbrs.rho_wall, is_fluid, self.beta, self.rho_lattice)
+        free = free_surface.detect(rho, nbrs.rho_wall, water, self.beta, self.rho_lattice)
         near_surface = active.any_neighbour(nbrs.indptr, nbrs.nbr, free)
         # Density-invariance part, where the summation density means something: not next to
         # the free surface (truncated support), and measured against the lattice at rest.
-        dense = is_fluid & ~near_surface
+        dense = water & ~near_surface
         source[dense] += self.alpha * (self.rho_lattice - rho[dense]) / (dt * dt)
         role = np.full(n, UNKNOWN, dtype=np.int8)
         role[free] = DIRICHLET
-        role[~is_fluid] = WALL
+        role[~water] = WALL
+        p_fixed = free_surface.surface_pressure(pos, water, free, nbrs.indptr, nbrs.nbr,
+                                                nbrs.fij, self.rho_g, sc.dx, wet)
+        ctx.role, ctx.p_fixed, ctx.free, ctx.wet = role, p_fixed, free, wet
         tic = _lap(phases, "sums", tic)
+        _, tic = self._run_hooks("before_solve", ctx, phases, tic)
 
         # The gradient needs the pressure of the last step (see pressure_acceleration); from
         # rest, that of a first solve.
         p = st.pressure[:n].copy()
         for _ in range(2 if self._cold else 1):
             p_last = p
-            p_fixed = free_surface.surface_pressure(pos, is_fluid, free, nbrs.indptr, nbrs.nbr,
-                                                    nbrs.fij, self.rho_g, sc.dx, wet)
             matrix, rhs = assemble(pos, nbrs.indptr, nbrs.nbr, nbrs.fij, source, role, p_fixed,
                                    self.rho_g, wet, self.volume, self.eta2)
             tic = _lap(phases, "ppe_assembly", tic)
@@ -214,31 +261,40 @@ class Simulation:
         self._cold = False
 
         acc = pressure_acceleration(pos, p, p_last, nbrs.indptr, nbrs.nbr, nbrs.fij, self.volume,
-                                    is_fluid, self.rho_g, self.rho0, wet)
+                                    water, self.rho_g, self.rho0, wet)
         tic = _lap(phases, "sums", tic)
 
-        new_vel = np.where(is_fluid[:, None], ustar + dt * acc, 0.0)
-        walls.stop_free_particles(new_vel, pos, free, is_fluid, nbrs.indptr, nbrs.nbr, nbrs.fij)
-        shift = shifting.shift_vectors(pos, new_vel, is_fluid, near_surface, nbrs.indptr,
+        new_vel = np.where(water[:, None], ustar + dt * acc, 0.0)
+        walls.stop_free_particles(new_vel, pos, free, water, nbrs.indptr, nbrs.nbr, nbrs.fij)
+        shift = shifting.shift_vectors(pos, new_vel, water, near_surface, nbrs.indptr,
                                        nbrs.nbr, nbrs.fij, self.volume, self.h, sc.dx, dt)
         tic = _lap(phases, "shifting", tic)
+        ctx.pressure, ctx.new_vel, ctx.shift = p, new_vel, shift
+        _, tic = self._run_hooks("before_move", ctx, phases, tic)
         st.velocity[:n] = new_vel
-        st.position[:n][is_fluid] += dt * new_vel[is_fluid] + shift[is_fluid]
+        st.position[:n][water] += dt * new_vel[water] + shift[water]
         st.pressure[:n] = p
         st.time += dt
         st.step += 1
         tic = _lap(phases, "update", tic)
 
-        values = self._diagnostics(dt, rho, is_fluid, free, dense, new_vel)
+        values = self._diagnostics(dt, rho, st.kind[:n] == FLUID, free, dense, new_vel)
         values["ppe_iterations"] = stats.iterations
         values["ppe_residual"] = stats.residual
+        changed, tic = self._run_hooks("after_move", ctx, phases, tic)
+        if changed:
+            self.rebuild()
+            tic = _lap(phases, "update", tic)
+        for effect in self.effects:
+            values.update(effect.values(self))
         return StepRecord(values=values, phases=dict(phases), cfl_violated=choice.violates_cfl)
 
     def _diagnostics(self, dt, rho, is_fluid, free, dense, vel) -> dict[str, float]:
+        dense, free = dense & is_fluid, free & is_fluid  # not the inflow buffer
         err = np.abs(rho[dense] - self.rho_lattice) / self.rho_lattice
         v2 = np.einsum("ij,ij->i", vel[is_fluid], vel[is_fluid])
         fluid_pos = self.state.position[: self.n_active][is_fluid]
-        outside = np.any((fluid_pos < self.lo) | (fluid_pos > self.hi), axis=1)
+        outside = np.any((fluid_pos < self.closed_lo) | (fluid_pos > self.closed_hi), axis=1)
         return {
             "time": self.state.time,
             "dt": dt,

@@ -3,7 +3,10 @@
 root attributes: scene (JSON), engine_version, dimensions, dx
 /frames/<k>      attribute time; position (N, d), velocity (N, d), pressure (N), kind (N)
                  kind: 0 fluid, 1 wall, 2 structure wall; only walls near fluid are saved
+                 3 inflow buffer (water with a prescribed velocity, outside the domain)
 /diagnostics/<name>  one value per step (time = simulated time after the step)
+/effects/<effect>/<name>  arrays an enabled effect records (gauge and load time series,
+                 breaches); see engine.effects.<effect>
 Written under a temporary name and renamed into place, so a reader never sees half a file.
 """
 
@@ -26,6 +29,7 @@ def write_result(
     dx: float,
     frames: Iterable[tuple[float, dict[str, np.ndarray]]],
     diagnostics: dict[str, list[float]],
+    effects: dict[str, dict[str, np.ndarray]] | None = None,
 ) -> Path:
     tmp = path.with_name(path.name + f".tmp{os.getpid()}")
     with h5py.File(tmp, "w") as f:
@@ -42,5 +46,10 @@ def write_result(
         diag = f.create_group("diagnostics")
         for name, values in diagnostics.items():
             diag.create_dataset(name, data=np.asarray(values, dtype=np.float64))
+        for effect, arrays in (effects or {}).items():
+            if arrays:
+                g = f.create_group(f"effects/{effect}")
+                for name, values in arrays.items():
+                    g.create_dataset(name, data=np.asarray(values))
     os.replace(tmp, path)
     return path
