@@ -170,7 +170,7 @@ def build_particles(scene: Scene, max_particles: int | None = None) -> ParticleS
     _, first = np.unique(key, axis=0, return_index=True)
     first.sort()
     position, kind, group = position[first], kind[first], group[first]
-    if not np.any(kind == FLUID):
+    if not np.any(kind == FLUID) and scene.effects.inflow is None:
         raise SceneError("fluid", "no fluid particles were created (fluid boxes lie inside "
                          "obstacles or are empty at this dx)")
     return ParticleSet(position=position, kind=kind, terrain=model, group=group,

@@ -38,11 +38,13 @@ def _as_scene(scene: Scene | dict | str) -> Scene:
     return scene if isinstance(scene, Scene) else load_scene(scene)
 
 
-def _speed_limit(scene: Scene, state: State) -> float:
+def _speed_limit(sim: Simulation) -> float:
+    state, scene = sim.state, sim.scene
     fluid = state.position[state.kind == FLUID]
     height = float(np.ptp(fluid[:, -1])) + scene.dx if len(fluid) else scene.dx
     g = math.sqrt(sum(c * c for c in scene.gravity_vector))
-    return SPEED_FACTOR * math.sqrt(2.0 * g * height) + 1.0
+    forcing = sum(e.forcing_speed for e in sim.effects)
+    return SPEED_FACTOR * (math.sqrt(2.0 * g * height) + forcing) + 1.0
 
 
 def _inundation(scene: Scene, terrain):  # noqa: ANN001, ANN202 - optional output product
@@ -90,7 +92,7 @@ def run(
             meta["alpha"] = {"value": float(scene.alpha), "mode": "given"}
     sim = Simulation(scene, state, alpha=meta["alpha"]["value"], particles=particles)
     sim.dt_scale = meta["dt_scale"]
-    watchdog = Watchdog(speed_limit=_speed_limit(scene, state), events=meta["events"])
+    watchdog = Watchdog(speed_limit=_speed_limit(sim), events=meta["events"])
     diagnostics = meta["diagnostics"]
     for k in sim.diagnostic_names:
         diagnostics.setdefault(k, [])

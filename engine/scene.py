@@ -264,8 +264,9 @@ class Scene(_Strict):
                     raise ValueError(f"{group}.boxes[{k}] lies (partly) outside the domain")
         if self.gravity is not None and len(self.gravity) != d:
             raise ValueError(f"gravity must have {d} components")
-        if not self.fluid.boxes and self.terrain is None:
-            raise ValueError("fluid: the scene has no fluid (give fluid.boxes or a terrain)")
+        if not self.fluid.boxes and self.terrain is None and self.effects.inflow is None:
+            raise ValueError("fluid: the scene has no fluid (give fluid.boxes, a terrain or an "
+                             "inflow)")
         if self.terrain is not None and self.still_water_level is None:
             raise ValueError("still_water_level: required with a terrain")
         if any(s[1] == "z" for s in self.domain.open_sides) and d == 2:

@@ -148,7 +148,7 @@ class Simulation:
         if self.effects is None:
             self.effects = build_effects(sc, self.particles)
         self._hooks = {h: [e for e in self.effects if e.overrides(h)] for h in HOOKS}
-        self._water_kinds = (FLUID, *(k for e in self.effects for k in e.water_kinds))
+        self._always_active = tuple(k for e in self.effects for k in e.active_kinds)
         for effect in self.effects:
             effect.attach(self)
         self.rebuild()
@@ -157,12 +157,6 @@ class Simulation:
     def diagnostic_names(self) -> tuple[str, ...]:
         extra = tuple(k for e in self.effects for k in e.values(self))
         return DIAGNOSTICS + extra
-
-    def water(self, kind: np.ndarray) -> np.ndarray:
-        """Particles summed as water: fluid, and the inflow buffer when there is one."""
-        if len(self._water_kinds) == 1:
-            return kind == FLUID
-        return np.isin(kind, self._water_kinds)
 
     def _run_hooks(self, hook: str, ctx: StepContext, phases: dict[str, float],
                    tic: float) -> tuple[bool, float]:
@@ -177,11 +171,13 @@ class Simulation:
         """Re-order particles by cell with the active ones first, and fix the active set."""
         st, grid = self.state, self.grid
         cells = cell_index(st.position, grid.origin, grid.size, grid.shape)
-        water = self.water(st.kind)
-        fluid_cells = active.occupied_cells(cells[water], grid.n_cells)
+        is_fluid = st.kind == FLUID
+        fluid_cells = active.occupied_cells(cells[is_fluid], grid.n_cells)
         near = active.dilate_cells(fluid_cells, grid.shape, 2)
         self._trigger = active.dilate_cells(fluid_cells, grid.shape, 1)
-        is_active = water | near[cells]
+        is_active = is_fluid | near[cells]
+        if self._always_active:
+            is_active |= np.isin(st.kind, self._always_active)
         # Stable sort by (inactive, cell): active particles first, each block in cell order.
         key = np.where(is_active, cells, cells + grid.n_cells)
         order = np.argsort(key, kind="stable")
@@ -201,13 +197,13 @@ class Simulation:
         n = self.n_active
         pos = st.position[:n]
         cells = cell_index(pos, self.grid.origin, self.grid.size, self.grid.shape)
-        water = self.water(st.kind[:n])
-        if self._needs_rebuild(cells, water):
+        is_fluid = st.kind[:n] == FLUID
+        if self._needs_rebuild(cells, is_fluid):
             self.rebuild()
             n = self.n_active
             pos = st.position[:n]
-            water = self.water(st.kind[:n])
-        nbrs = find_neighbours(pos, self.grid, self.h, self.mass, ~water)
+            is_fluid = st.kind[:n] == FLUID
+        nbrs = find_neighbours(pos, self.grid, self.h, self.mass, ~is_fluid)
         rho = nbrs.rho
         tic = _lap(phases, "neighbours", tic)
 
@@ -215,31 +211,31 @@ class Simulation:
         speed = np.sqrt(np.einsum("ij,ij->i", vel, vel))
         choice = choose_dt(sc, float(speed.max(initial=0.0)), self.body_accel)
         dt = min(choice.dt * self.dt_scale, dt_cap)
-        ctx = StepContext(n=n, dt=dt, pos=pos, vel=vel, water=water, nbrs=nbrs)
+        ctx = StepContext(n=n, dt=dt, pos=pos, vel=vel, is_fluid=is_fluid, nbrs=nbrs)
 
-        # Predictor: u* = u + dt g on water (plus the effects' terms); walls rest.
+        # Predictor: u* = u + dt g on fluid (plus the effects' terms); walls rest.
         ctx.ustar = vel.copy()
-        ctx.ustar[water] += dt * self.gravity
+        ctx.ustar[is_fluid] += dt * self.gravity
         tic = _lap(phases, "sums", tic)
         _, tic = self._run_hooks("predict", ctx, phases, tic)
         ustar = ctx.ustar
 
-        wet = walls.wet_walls(pos, water, nbrs.indptr, nbrs.nbr, self.wet_reach)
-        div_wall = walls.wall_divergence(pos, vel, water, wet, nbrs.indptr, nbrs.nbr, nbrs.fij,
+        wet = walls.wet_walls(pos, is_fluid, nbrs.indptr, nbrs.nbr, self.wet_reach)
+        div_wall = walls.wall_divergence(pos, vel, is_fluid, wet, nbrs.indptr, nbrs.nbr, nbrs.fij,
                                          self.volume, self.u_release)
-        div = divergence(pos, ustar, nbrs.indptr, nbrs.nbr, nbrs.fij, self.volume, water,
+        div = divergence(pos, ustar, nbrs.indptr, nbrs.nbr, nbrs.fij, self.volume, is_fluid,
                          div_wall)
         source = (self.rho0 / dt) * div
-        free = free_surface.detect(rho, nbrs.rho_wall, water, self.beta, self.rho_lattice)
+        free = free_surface.detect(rho, nbrs.rho_wall, is_fluid, self.beta, self.rho_lattice)
         near_surface = active.any_neighbour(nbrs.indptr, nbrs.nbr, free)
         # Density-invariance part, where the summation density means something: not next to
         # the free surface (truncated support), and measured against the lattice at rest.
-        dense = water & ~near_surface
+        dense = is_fluid & ~near_surface
         source[dense] += self.alpha * (self.rho_lattice - rho[dense]) / (dt * dt)
         role = np.full(n, UNKNOWN, dtype=np.int8)
         role[free] = DIRICHLET
-        role[~water] = WALL
-        p_fixed = free_surface.surface_pressure(pos, water, free, nbrs.indptr, nbrs.nbr,
+        role[~is_fluid] = WALL
+        p_fixed = free_surface.surface_pressure(pos, is_fluid, free, nbrs.indptr, nbrs.nbr,
                                                 nbrs.fij, self.rho_g, sc.dx, wet)
         ctx.role, ctx.p_fixed, ctx.free, ctx.wet = role, p_fixed, free, wet
         tic = _lap(phases, "sums", tic)
@@ -261,18 +257,19 @@ class Simulation:
         self._cold = False
 
         acc = pressure_acceleration(pos, p, p_last, nbrs.indptr, nbrs.nbr, nbrs.fij, self.volume,
-                                    water, self.rho_g, self.rho0, wet)
+                                    is_fluid, self.rho_g, self.rho0, wet)
         tic = _lap(phases, "sums", tic)
 
-        new_vel = np.where(water[:, None], ustar + dt * acc, 0.0)
-        walls.stop_free_particles(new_vel, pos, free, water, nbrs.indptr, nbrs.nbr, nbrs.fij)
-        shift = shifting.shift_vectors(pos, new_vel, water, near_surface, nbrs.indptr,
+        new_vel = np.where(is_fluid[:, None], ustar + dt * acc, 0.0)
+        walls.stop_free_particles(new_vel, vel, pos, free, is_fluid, nbrs.indptr, nbrs.nbr,
+                                  nbrs.fij)
+        shift = shifting.shift_vectors(pos, new_vel, is_fluid, near_surface, nbrs.indptr,
                                        nbrs.nbr, nbrs.fij, self.volume, self.h, sc.dx, dt)
         tic = _lap(phases, "shifting", tic)
         ctx.pressure, ctx.new_vel, ctx.shift = p, new_vel, shift
         _, tic = self._run_hooks("before_move", ctx, phases, tic)
         st.velocity[:n] = new_vel
-        st.position[:n][water] += dt * new_vel[water] + shift[water]
+        st.position[:n][is_fluid] += dt * new_vel[is_fluid] + shift[is_fluid]
         st.pressure[:n] = p
         st.time += dt
         st.step += 1
@@ -290,7 +287,6 @@ class Simulation:
         return StepRecord(values=values, phases=dict(phases), cfl_violated=choice.violates_cfl)
 
     def _diagnostics(self, dt, rho, is_fluid, free, dense, vel) -> dict[str, float]:
-        dense, free = dense & is_fluid, free & is_fluid  # not the inflow buffer
         err = np.abs(rho[dense] - self.rho_lattice) / self.rho_lattice
         v2 = np.einsum("ij,ij->i", vel[is_fluid], vel[is_fluid])
         fluid_pos = self.state.position[: self.n_active][is_fluid]

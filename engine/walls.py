@@ -47,26 +47,29 @@ def mirror_jump(pos, rho_g, i, w):
 @nb.njit(cache=True, parallel=True)
 def wall_divergence(pos, vel, is_fluid, wet, indptr, nbr, fij, volume, u_release):
     """The walls' part of the divergence of each fluid particle:
-        s_i = V sum_{w wet} grad_i W_iw (it points into the walls), u_n = u^n_i . s_i / |s_i|,
+        s_i = V sum_{w wet} grad_i W_iw (it points into the walls),
+        u_n = V sum_{w wet} (u^n_i - u_w) . grad_i W_iw / |s_i|,
         div_wall_i = -2 |s_i| max(u_n, -u_release)
-    (the mirrored relative velocity 2 u_n, limited for fluid leaving the wall)."""
+    (the mirrored relative velocity 2 u_n, limited for fluid leaving the wall). Walls rest,
+    u_w = 0, except the inflow buffer, which moves into the fluid as a piston."""
     n, dim = pos.shape
     out = np.zeros(n)
     for i in nb.prange(n):
         if not is_fluid[i]:
             continue
+        norm = 0.0
+        towards = 0.0
         s = np.zeros(dim)
         for k in range(indptr[i], indptr[i + 1]):
             j = nbr[k]
             if is_fluid[j] or not wet[j]:
                 continue
             for a in range(dim):
-                s[a] += volume * fij[k] * (pos[i, a] - pos[j, a])
-        norm = 0.0
-        towards = 0.0
+                g = volume * fij[k] * (pos[i, a] - pos[j, a])
+                s[a] += g
+                towards += (vel[i, a] - vel[j, a]) * g
         for a in range(dim):
             norm += s[a] * s[a]
-            towards += vel[i, a] * s[a]
         norm = np.sqrt(norm)
         out[i] = -2.0 * max(towards, -norm * u_release)
     return out
@@ -93,8 +96,9 @@ def wet_walls(pos, is_fluid, indptr, nbr, reach):
 
 
 @nb.njit(cache=True, parallel=True)
-def stop_free_particles(vel, pos, free, is_fluid, indptr, nbr, fij):
-    """Remove the velocity into a wall of free-surface particles, in place.
+def stop_free_particles(vel, wall_vel, pos, free, is_fluid, indptr, nbr, fij):
+    """Remove the velocity into a wall of free-surface particles, in place (relative to the
+    walls' velocity wall_vel, zero but for the inflow buffer).
 
     Free-surface particles are Dirichlet rows of the PPE, so the wall term of the divergence
     that stops other fluid at a wall does not reach them: the thin tip of a dam-break surge
@@ -110,21 +114,22 @@ def stop_free_particles(vel, pos, free, is_fluid, indptr, nbr, fij):
         if not free[i]:
             continue
         s = np.zeros(dim)
+        un = 0.0  # relative velocity along the normal n = -s / |s| (times |s|)
         for k in range(indptr[i], indptr[i + 1]):
             j = nbr[k]
             if is_fluid[j]:
                 continue
             for a in range(dim):
-                s[a] += fij[k] * (pos[i, a] - pos[j, a])
+                g = fij[k] * (pos[i, a] - pos[j, a])
+                s[a] += g
+                un -= (vel[i, a] - wall_vel[j, a]) * g
         norm = 0.0
         for a in range(dim):
             norm += s[a] * s[a]
         norm = np.sqrt(norm)
         if norm == 0.0:
             continue
-        un = 0.0
-        for a in range(dim):
-            un -= vel[i, a] * s[a] / norm  # velocity along the normal n = -s / |s|
+        un /= norm
         if un < 0.0:
             for a in range(dim):
                 vel[i, a] += un * s[a] / norm

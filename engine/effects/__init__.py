@@ -40,7 +40,7 @@ class StepContext:
     dt: float
     pos: np.ndarray
     vel: np.ndarray
-    water: np.ndarray  # fluid and inflow-buffer particles: everything summed as water
+    is_fluid: np.ndarray
     nbrs: Neighbours
     ustar: np.ndarray | None = None
     role: np.ndarray | None = None
@@ -55,8 +55,10 @@ class StepContext:
 
 class Effect:
     name: ClassVar[str] = ""
-    # Particle kinds the effect adds that count as water in every sum (the inflow buffer).
-    water_kinds: ClassVar[tuple[int, ...]] = ()
+    # Particle kinds the effect adds that take part in every step, near fluid or not.
+    active_kinds: ClassVar[tuple[int, ...]] = ()
+    # A speed the effect drives water at (the inflow's), added to the watchdog's speed limit.
+    forcing_speed: float = 0.0
 
     def attach(self, sim: Simulation) -> None:
         """Called once when the simulation is built (after a resume, too)."""

@@ -81,7 +81,7 @@ class Viscosity(Effect):
     def predict(self, sim: Simulation, ctx: StepContext) -> None:
         nb_ = ctx.nbrs
         if self.sps:
-            strain = strain_rate_magnitude(ctx.pos, ctx.vel, ctx.water, nb_.indptr, nb_.nbr,
+            strain = strain_rate_magnitude(ctx.pos, ctx.vel, ctx.is_fluid, nb_.indptr, nb_.nbr,
                                            nb_.fij, sim.volume)
             nu = self.nu + self.cs_dx2 * strain
             self._nu_t_max = float(self.cs_dx2 * strain.max(initial=0.0))
@@ -90,7 +90,7 @@ class Viscosity(Effect):
         else:
             term = self.nu * vector_laplacian(ctx.pos, ctx.vel, nb_.indptr, nb_.nbr, nb_.fij,
                                               sim.volume, sim.eta2)
-        ctx.ustar[ctx.water] += ctx.dt * term[ctx.water]
+        ctx.ustar[ctx.is_fluid] += ctx.dt * term[ctx.is_fluid]
 
     def values(self, sim: Simulation) -> dict[str, float]:
         return {"eddy_viscosity_max": self._nu_t_max} if self.sps else {}

@@ -1,0 +1,303 @@
+"""The inflow effect: water entering through one side of the domain from a buffer zone.
+
+The buffer is the strip of full kernel width L (scene.wall_layers * dx) outside the inflow side,
+filled with particles on the scene lattice from the bed up to the prescribed surface z_s(t).
+Buffer particles (kind BUFFER) are walls that move with the prescribed velocity u(t) normal to
+the side: the wall condition (engine.walls: mirrored hydrostatic pressure, the relative
+velocity in the divergence) makes the buffer a piston that pushes the water inside, and the
+water next to the side has full kernel support. Measured against the alternative, buffer
+particles as water with a fixed hydrostatic (Dirichlet) pressure: water inside that moved
+slower than the stream built up pressure against the fixed buffer pressure and flowed back out
+(a 0.3 m/s inflow into still water lost 60 % of what it emitted and blew up within 0.5 s).
+
+The buffer is a function of time alone: its columns sit at xi_c(t) = s(t) - (c + 1/2) dx
+(xi the distance into the domain, s(t) the integral of u), so a rollback or a resume needs no
+state but the time. A column whose xi crosses 0 is emitted as fluid particles with the buffer's
+velocity and pressure; fluid that flows back across the side (u < 0, a wave trough) is taken
+into the buffer (removed). The bed and side walls go on under and beside the buffer
+(engine.particles._wall_shell, and `buffer_bed` for terrain).
+
+Surface and velocity (scene.Inflow): constant height/velocity; a series or file of [t, eta] or
+[t, eta, u] (linear in time, held at the ends); or a solitary wave,
+    eta = A sech^2(k c (t - t0)), k = sqrt(3 A / (4 d^3)), c = sqrt(g (d + A)),
+    u = c eta / (d + eta).
+When only eta is given, u is the long-wave simple-wave velocity 2 (sqrt(g (d + eta)) - sqrt(g d)).
+Heights are above the still-water level, or above the bed when the scene has none; d is the
+still depth at the side (the mean over its wet columns).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from engine.effects import Effect, StepContext
+from engine.errors import SceneError
+from engine.particles import BUFFER, FLUID
+
+if TYPE_CHECKING:
+    from engine.particles import ParticleSet
+    from engine.scene import Scene
+    from engine.simulation import Simulation
+
+# Samples per second of the tabulated s(t) = int_0^t u.
+_S_RATE = 2000.0
+
+
+def _side_geometry(scene: Scene) -> tuple[int, int, float]:
+    """(axis, inward sign, boundary coordinate) of the inflow side."""
+    side = scene.effects.inflow.side
+    axis = "xyz".index(side[1])
+    if axis >= scene.dimensions - 1:
+        raise SceneError("effects.inflow.side", f"{side} is not a horizontal side of a "
+                         f"{scene.dimensions}-D scene")
+    if side[0] == "-":
+        return axis, 1, float(scene.domain.min[axis])
+    return axis, -1, float(scene.domain.max[axis])
+
+
+def _transverse_columns(scene: Scene, axis: int) -> np.ndarray:
+    """Lattice coordinates of the buffer columns across the side: (m, d - 2) (none in 2-D)."""
+    d, dx = scene.dimensions, scene.dx
+    if d == 2:
+        return np.zeros((1, 0))
+    other = 1 - axis
+    lo, hi = scene.domain.min[other], scene.domain.max[other]
+    count = int(round((hi - lo) / dx))
+    return (lo + (np.arange(count) + 0.5) * dx)[:, None]
+
+
+def _vertical_levels(scene: Scene) -> np.ndarray:
+    z0, z1, dx = scene.domain.min[-1], scene.domain.max[-1], scene.dx
+    return z0 + (np.arange(int(round((z1 - z0) / dx))) + 0.5) * dx
+
+
+def _bed_heights(scene: Scene, model: Any, axis: int, inward: int, boundary: float,
+                 across: np.ndarray) -> np.ndarray:
+    """Ground height under each buffer column: the terrain at the side's first lattice column,
+    or the domain floor of a box scene."""
+    if model is None:
+        return np.full(len(across), float(scene.domain.min[-1]))
+    x_edge = boundary + inward * 0.5 * scene.dx
+    xy = np.empty((len(across), 2))
+    xy[:, axis] = x_edge
+    xy[:, 1 - axis] = across[:, 0]
+    return np.asarray(model.height_at(xy[:, 0], xy[:, 1]), dtype=np.float64)
+
+
+def buffer_bed(scene: Scene, model: Any) -> np.ndarray:
+    """Terrain wall particles under the buffer strip (box scenes get theirs from the domain
+    shell): wall_layers lattice levels under the side's ground height, in each buffer column."""
+    d = scene.dimensions
+    if model is None:
+        return np.zeros((0, d))
+    axis, inward, boundary = _side_geometry(scene)
+    across = _transverse_columns(scene, axis)
+    bed = _bed_heights(scene, model, axis, inward, boundary, across)
+    zs = _vertical_levels(scene)
+    pts = []
+    for m in range(scene.wall_layers):
+        xi = -(m + 0.5) * scene.dx
+        for j, zb in enumerate(bed):
+            top = int(np.searchsorted(zs, zb, side="right"))  # levels at or below the ground
+            levels = zs[max(top - scene.wall_layers, 0):top]
+            p = np.empty((len(levels), d))
+            p[:, axis] = boundary + inward * xi
+            p[:, 1 - axis] = across[j, 0]
+            p[:, -1] = levels
+            pts.append(p)
+    return np.concatenate(pts) if pts else np.zeros((0, d))
+
+
+class _Record:
+    """eta(t) and u(t) of the inflow, and the travelled distance s(t) = int_0^t u."""
+
+    def __init__(self, scene: Scene, depth: float) -> None:
+        spec = scene.effects.inflow
+        g = math.sqrt(sum(c * c for c in scene.gravity_vector))
+        self.kind = "constant"
+        if spec.height is not None:
+            self._eta = lambda t: np.full_like(np.asarray(t, float), spec.height)
+            self._u = lambda t: np.full_like(np.asarray(t, float), spec.velocity)
+        elif spec.solitary is not None:
+            a, d0, t0 = spec.solitary.amplitude, spec.solitary.depth, spec.solitary.crest_time
+            c = math.sqrt(g * (d0 + a))
+            k = math.sqrt(3.0 * a / (4.0 * d0**3))
+            self._eta = lambda t: a / np.cosh(k * c * (np.asarray(t, float) - t0)) ** 2
+            self._u = lambda t: c * self._eta(t) / (d0 + self._eta(t))
+        else:
+            rows = spec.series if spec.series is not None else _read_series(spec.file)
+            table = np.asarray(rows, dtype=np.float64)
+            tt, ee = table[:, 0], table[:, 1]
+            self._eta = lambda t: np.interp(t, tt, ee)
+            if table.shape[1] == 3:
+                uu = table[:, 2]
+                self._u = lambda t: np.interp(t, tt, uu)
+            else:
+                self._u = lambda t: _long_wave_velocity(self._eta(t), depth, g)
+        horizon = scene.duration * 1.05 + 1.0
+        self.t = np.linspace(0.0, horizon, int(horizon * _S_RATE) + 2)
+        u = self._u(self.t)
+        self.s = np.concatenate([[0.0], np.cumsum(0.5 * (u[1:] + u[:-1]) * np.diff(self.t))])
+        self.u_max = float(np.abs(u).max())
+        self.eta_max = float(self._eta(self.t).max())
+
+    def eta(self, t: float) -> float:
+        return float(self._eta(t))
+
+    def u(self, t: float) -> float:
+        return float(self._u(t))
+
+    def travelled(self, t: float) -> float:
+        return float(np.interp(t, self.t, self.s))
+
+
+def _long_wave_velocity(eta: np.ndarray, depth: float, g: float) -> np.ndarray:
+    return 2.0 * (np.sqrt(g * np.maximum(depth + eta, 0.0)) - math.sqrt(g * depth))
+
+
+def _read_series(ref: str) -> list[list[float]]:
+    from engine.terrain.model import resolve_path
+
+    path = resolve_path(ref)
+    try:
+        table = np.loadtxt(path, comments="#", ndmin=2)
+    except ValueError as exc:
+        raise SceneError("effects.inflow.file", f"{path}: not a table of numbers ({exc})") from None
+    if table.shape[1] not in (2, 3) or len(table) < 2 or not np.all(np.isfinite(table)):
+        raise SceneError("effects.inflow.file", f"{path}: expected rows of 't eta' or "
+                         "'t eta u', finite, at least two")
+    if np.any(np.diff(table[:, 0]) <= 0):
+        raise SceneError("effects.inflow.file", f"{path}: times must increase")
+    return table.tolist()
+
+
+class Inflow(Effect):
+    name = "inflow"
+    active_kinds = (BUFFER,)  # the buffer emits whether or not fluid is near it
+
+    def __init__(self, scene: Scene, particles: ParticleSet | None = None) -> None:
+        self.scene = scene
+        self.dx = scene.dx
+        self.dim = scene.dimensions
+        self.axis, self.inward, self.boundary = _side_geometry(scene)
+        self.length = scene.wall_layers * scene.dx
+        self.across = _transverse_columns(scene, self.axis)
+        model = particles.terrain if particles is not None else None
+        self.bed = _bed_heights(scene, model, self.axis, self.inward, self.boundary, self.across)
+        self.levels = _vertical_levels(scene)
+        swl = scene.still_water_level
+        self.base = np.full_like(self.bed, swl) if swl is not None else self.bed
+        wet = self.base > self.bed
+        depth = float(np.mean(self.base[wet] - self.bed[wet])) if wet.any() else 0.0
+        self.record = _Record(scene, depth)
+        g = math.sqrt(sum(c * c for c in scene.gravity_vector))
+        self.rho_g = scene.rho0 * g
+        self.n_initial = len(particles.position) if particles is not None else None
+        depth_max = float(np.max(self.base - self.bed)) + self.record.eta_max
+        self.forcing_speed = self.record.u_max + math.sqrt(2.0 * g * max(depth_max, 0.0))
+
+    # ---- the buffer at time t ----------------------------------------------------------------
+    def _columns(self, s: float) -> np.ndarray:
+        """Indices c of the columns in the buffer when the stream has travelled s."""
+        first = math.floor(s / self.dx - 0.5) + 1  # xi_c < 0
+        last = math.floor((s + self.length) / self.dx - 0.5 + 1e-9)  # xi_c >= -L
+        return np.arange(first, last + 1)
+
+    def _particles(self, columns: np.ndarray, s: float, t: float) -> np.ndarray:
+        """Lattice particles of the given columns, from the bed to the surface at time t."""
+        surface = self.base + self.record.eta(t)
+        pts = []
+        for j in range(len(self.bed)):
+            levels = self.levels[(self.levels > self.bed[j]) & (self.levels < surface[j])]
+            if not len(levels) or not len(columns):
+                continue
+            xi = s - (columns + 0.5) * self.dx
+            xx, zz = np.meshgrid(self.boundary + self.inward * xi, levels, indexing="ij")
+            p = np.empty((xx.size, self.dim))
+            p[:, self.axis] = xx.ravel()
+            if self.dim == 3:
+                p[:, 1 - self.axis] = self.across[j, 0]
+            p[:, -1] = zz.ravel()
+            pts.append(p)
+        return np.concatenate(pts) if pts else np.zeros((0, self.dim))
+
+    def _velocity(self, count: int, t: float) -> np.ndarray:
+        v = np.zeros((count, self.dim))
+        v[:, self.axis] = self.inward * self.record.u(t)
+        return v
+
+    def _hydrostatic(self, pts: np.ndarray, t: float) -> np.ndarray:
+        surface = self.base + self.record.eta(t)
+        j = np.zeros(len(pts), dtype=np.int64)
+        if self.dim == 3:  # the particle's column across the side
+            j = np.clip(np.rint((pts[:, 1 - self.axis] - self.across[0, 0]) / self.dx), 0,
+                        len(self.across) - 1).astype(np.int64)
+        return self.rho_g * np.maximum(surface[j] - pts[:, -1], 0.0)
+
+    def _xi(self, pos: np.ndarray) -> np.ndarray:
+        return self.inward * (pos[:, self.axis] - self.boundary)
+
+    # ---- hooks ------------------------------------------------------------------------------
+    def attach(self, sim: Simulation) -> None:
+        st = sim.state
+        if self.name not in st.effects:
+            next_ident = self.n_initial if self.n_initial is not None else int(st.ident.max()) + 1
+            st.effects[self.name] = {"next_ident": int(next_ident), "emitted": 0, "absorbed": 0}
+            self._replace_buffer(sim, st.time, emitted=np.zeros((0, self.dim)))
+
+    def after_move(self, sim: Simulation, ctx: StepContext) -> bool:
+        t1 = sim.state.time
+        t0 = t1 - ctx.dt
+        s0, s1 = self.record.travelled(t0), self.record.travelled(t1)
+        before, after = self._columns(s0), self._columns(s1)
+        out = np.setdiff1d(before, after)
+        out = out[s1 - (out + 0.5) * self.dx >= 0.0]  # crossed into the domain
+        emitted = self._particles(out, s1, t1)
+        st = sim.state
+        back = (st.kind == FLUID) & (self._xi(st.position) < 0.0)
+        fresh = self._particles(after, s1, t1)
+        buf = st.kind == BUFFER
+        if not len(emitted) and not back.any() and int(buf.sum()) == len(fresh):
+            st.position[buf] = fresh  # the same particles, moved: no re-ordering needed
+            st.velocity[buf] = self._velocity(len(fresh), t1)
+            st.pressure[buf] = 0.0
+            return False
+        st.effects[self.name]["absorbed"] += int(back.sum())
+        st.permute(np.flatnonzero(~back))
+        self._replace_buffer(sim, t1, emitted)
+        return True
+
+    def _replace_buffer(self, sim: Simulation, t: float, emitted: np.ndarray) -> None:
+        st, mine = sim.state, sim.state.effects[self.name]
+        st.permute(np.flatnonzero(st.kind != BUFFER))
+        if len(emitted):
+            ident = np.arange(mine["next_ident"], mine["next_ident"] + len(emitted))
+            mine["next_ident"] += len(emitted)
+            mine["emitted"] += len(emitted)
+            st.append(emitted, self._velocity(len(emitted), t), self._hydrostatic(emitted, t),
+                      FLUID, ident)
+        s = self.record.travelled(t)
+        fresh = self._particles(self._columns(s), s, t)
+        st.append(fresh, self._velocity(len(fresh), t), np.zeros(len(fresh)), BUFFER,
+                  np.full(len(fresh), -1))
+
+    def values(self, sim: Simulation) -> dict[str, float]:
+        mine = sim.state.effects.get(self.name, {})
+        return {"inflow_emitted": float(mine.get("emitted", 0)),
+                "inflow_absorbed": float(mine.get("absorbed", 0))}
+
+    def summary(self, sim: Simulation) -> dict[str, Any]:
+        mine = sim.state.effects[self.name]
+        volume = self.dx**self.dim
+        return {"side": self.scene.effects.inflow.side, "emitted_particles": mine["emitted"],
+                "absorbed_particles": mine["absorbed"],
+                "net_volume": (mine["emitted"] - mine["absorbed"]) * volume,
+                "max_velocity": self.record.u_max, "max_eta": self.record.eta_max}
+
+    def results(self, sim: Simulation) -> dict[str, np.ndarray]:
+        t = np.linspace(0.0, self.scene.duration, 201)
+        return {"time": t, "eta": self.record._eta(t), "velocity": self.record._u(t)}
+

@@ -1,0 +1,151 @@
+"""The inflow and open-side (outflow) effects: discharge, mass balance, input records."""
+
+from __future__ import annotations
+
+import math
+
+import h5py
+import numpy as np
+import pytest
+from pydantic import ValidationError
+
+from engine.effects.inflow import Inflow, _Record
+from engine.errors import SceneError
+from engine.particles import BUFFER, FLUID, build_particles
+from engine.runner import run
+from engine.scene import load_scene
+from engine.simulation import Simulation, State
+
+G = 9.81
+
+
+def _channel(**inflow) -> dict:
+    """A dry 2-D channel, water entering at -x, leaving over the open end at +x."""
+    return {
+        "dimensions": 2, "domain": {"min": [0, 0], "max": [0.8, 0.3], "open_sides": ["+x"]},
+        "dx": 0.02, "duration": 0.8, "time_step": {"cfl": 0.25},
+        "effects": {"inflow": {"side": "-x", **inflow}},
+        "outputs": {"images": False, "frames": [round(0.4 + 0.05 * k, 2) for k in range(9)]},
+    }
+
+
+def test_inflow_delivers_the_prescribed_discharge(tmp_path):
+    # Supercritical stream (Froude 2) onto a dry bed: the discharge through a section half way
+    # down the channel, once the front has passed, must be h u within 5 %. Hard for SPH: the
+    # front of the stream is a thin free-surface tongue on a dry floor.
+    h, u = 0.1, 2.0
+    result = run(_channel(height=h, velocity=u), tmp_path)
+    volume, x_section = 0.02**2, 0.4
+    with h5py.File(result.files["result.h5"]) as f:
+        t_diag = f["diagnostics/time"][:]
+        removed = f["diagnostics/outflow_removed"][:]
+        times, passed = [], []
+        for g in f["frames"].values():
+            fluid = g["kind"][:] == FLUID
+            assert np.all(np.isfinite(g["position"][:])) and np.all(np.isfinite(g["pressure"][:]))
+            downstream = np.count_nonzero(fluid & (g["position"][:, 0] > x_section))
+            times.append(g.attrs["time"])
+            passed.append((downstream + np.interp(g.attrs["time"], t_diag, removed)) * volume)
+    order = np.argsort(times)
+    late = np.asarray(times)[order] >= 0.45
+    discharge = np.polyfit(np.asarray(times)[order][late], np.asarray(passed)[order][late], 1)[0]
+    assert discharge == pytest.approx(h * u, rel=0.05)
+    report = result.report
+    assert report["effects"]["inflow"]["emitted_particles"] > 0
+    assert report["effects"]["outflow"]["removed_particles"] > 0
+    # Speed bound: the stream plus the dam-break front speed 2 sqrt(g h) (Ritter), doubled.
+    assert report["max_speed"] < 2 * (u + 2 * math.sqrt(G * h))
+    assert report["watchdog"]["rollbacks"] <= 1  # the first lone column (see docs/engine.md)
+
+
+def test_open_side_drains_a_tank_and_keeps_the_mass_balance():
+    # A still tank whose +x side is open: the water falls out over the edge. Every particle
+    # that left is counted as removed; none is lost otherwise, none passes a closed wall.
+    scene = load_scene({
+        "dimensions": 2, "domain": {"min": [0, 0], "max": [0.4, 0.2], "open_sides": ["+x"]},
+        "fluid": {"boxes": [{"min": [0, 0], "max": [0.4, 0.08]}]},
+        "dx": 0.01, "duration": 0.5, "alpha": 0.0, "time_step": {"cfl": 0.25}})
+    particles = build_particles(scene)
+    n0 = particles.n_fluid
+    sim = Simulation(scene, State.at_rest(particles), alpha=0.0, particles=particles)
+    while sim.state.time < scene.duration:
+        values = sim.step().values
+        assert values["n_outside"] == 0
+        assert math.isfinite(values["max_speed"])
+        assert values["max_speed"] < 3 * math.sqrt(2 * G * 0.08)
+    st = sim.state
+    removed = st.effects["outflow"]["removed"]
+    assert removed > 0.1 * n0  # a 0.08 m deep tank loses well over 10 % in 0.5 s
+    assert np.count_nonzero(st.kind == FLUID) + removed == n0
+    assert np.all(st.position[st.kind == FLUID, 0] <= 0.4)
+
+
+def test_buffer_is_rebuilt_from_time_alone():
+    # The buffer at time t depends on t only, so rollbacks and resumes need no extra state.
+    scene = load_scene(_channel(height=0.1, velocity=2.0))
+    particles = build_particles(scene)
+    inflow = Inflow(scene, particles)
+    sim = Simulation(scene, State.at_rest(particles), alpha=0.0, particles=particles,
+                     effects=[inflow])
+    buffer0 = sim.state.position[sim.state.kind == BUFFER]
+    assert len(buffer0) == 5 * scene.wall_layers  # 0.1 m / 0.02 m levels, full kernel width
+    assert np.all(buffer0[:, 0] < 0) and np.all(buffer0[:, 0] >= -scene.support)
+    s = inflow.record.travelled(0.013)
+    assert s == pytest.approx(2.0 * 0.013, rel=1e-9)
+    cols = inflow._columns(s)
+    xi = s - (cols + 0.5) * scene.dx
+    assert np.all((xi < 0) & (xi >= -scene.support - 1e-12))
+
+
+def test_input_records_follow_long_wave_theory(tmp_path):
+    base = {"dimensions": 2, "domain": {"min": [0, 0], "max": [2, 0.4]},
+            "fluid": {"boxes": [{"min": [0, 0], "max": [2, 0.2]}]}, "still_water_level": 0.2,
+            "dx": 0.02, "duration": 1.0}
+    a, d = 0.02, 0.2
+    sol = _Record(load_scene({**base, "effects": {"inflow": {
+        "side": "-x", "solitary": {"amplitude": a, "depth": d, "crest_time": 0.5}}}}), d)
+    c = math.sqrt(G * (d + a))
+    assert sol.eta(0.5) == pytest.approx(a)
+    assert sol.u(0.5) == pytest.approx(c * a / (d + a))
+    k = math.sqrt(3 * a / (4 * d**3))
+    assert sol.eta(0.7) == pytest.approx(a / math.cosh(k * c * 0.2) ** 2)
+    table = tmp_path / "wave.txt"
+    table.write_text("# t eta\n0 0\n1 0.01\n")
+    rec = _Record(load_scene({**base, "effects": {"inflow": {"side": "-x",
+                                                             "file": str(table)}}}), d)
+    assert rec.eta(0.5) == pytest.approx(0.005)
+    assert rec.u(0.5) == pytest.approx(2 * (math.sqrt(G * 0.205) - math.sqrt(G * 0.2)))
+    # s(t) integrates u(t): u grows linearly to 0.01-level speed, s ~ the trapezoid
+    assert rec.travelled(1.0) == pytest.approx(np.trapezoid(
+        [rec.u(t) for t in np.linspace(0, 1, 2001)], dx=1 / 2000), rel=1e-4)
+
+
+def test_inflow_series_file_errors_name_the_field(tmp_path):
+    bad = tmp_path / "bad.txt"
+    bad.write_text("0 0\n1 x\n")
+    scene = load_scene({"dimensions": 2, "domain": {"min": [0, 0], "max": [1, 0.3]},
+                        "dx": 0.02, "duration": 0.1,
+                        "effects": {"inflow": {"side": "-x", "file": str(bad)}}})
+    with pytest.raises(SceneError) as err:
+        Inflow(scene, None)
+    assert err.value.field == "effects.inflow.file"
+    backwards = tmp_path / "back.txt"
+    backwards.write_text("1 0\n0 0.1\n")
+    scene = load_scene({**scene.model_dump(), "effects": {"inflow": {"side": "-x",
+                                                                     "file": str(backwards)}}})
+    with pytest.raises(SceneError, match="times must increase"):
+        Inflow(scene, None)
+
+
+@pytest.mark.parametrize(("inflow", "message"), [
+    ({"side": "-x", "height": 0.1}, "both 'height' and 'velocity'"),
+    ({"side": "-x", "height": 0.1, "velocity": 1, "series": [[0, 0], [1, 0]]}, "exactly one"),
+    ({"side": "-x", "series": [[0, 0], [0, 1]]}, "times must increase"),
+    ({"side": "-x", "series": [[0, 0, 0], [1, 0]]}, "every row"),
+    ({"side": "+x", "height": 0.1, "velocity": 1}, "cannot also be open"),
+])
+def test_bad_inflow_is_refused_with_the_field(inflow, message):
+    with pytest.raises(ValidationError, match=message):
+        load_scene({"dimensions": 2,
+                    "domain": {"min": [0, 0], "max": [1, 0.3], "open_sides": ["+x"]},
+                    "dx": 0.02, "duration": 0.1, "effects": {"inflow": inflow}})
