@@ -1,7 +1,8 @@
 """Quintic spline kernel (Morris 1997), support 3h, one code path for 2-D and 3-D.
 
 W(q) = sigma * [(3-q)^5 - 6(2-q)^5 + 15(1-q)^5], each bracket present while its base is > 0,
-with sigma = 7 / (478 pi h^2) in 2-D and 1 / (120 pi h^3) in 3-D (method.md).
+with sigma = 7 / (478 pi h^2) in 2-D and 1 / (120 pi h^3) in 3-D (method.md), and 1 / (120 h)
+in 1-D (the column sums of engine.effects.gauges integrate over the horizontal only).
 """
 
 from __future__ import annotations
@@ -13,6 +14,8 @@ import numba as nb
 
 @nb.njit(cache=True, inline="always")
 def sigma(h: float, dim: int) -> float:
+    if dim == 1:
+        return 1.0 / (120.0 * h)
     if dim == 2:
         return 7.0 / (478.0 * math.pi * h * h)
     return 1.0 / (120.0 * math.pi * h * h * h)
