@@ -1,0 +1,83 @@
+"""Open sides and the inflow: particles leaving through an open side, a stream entering through
+the inflow effect and running into a levee. Every step is checked (tests/stability/
+invariants.py), with the particle count balanced against the emitted, absorbed and removed
+counts of the effects.
+
+tests/effects/test_inflow_outflow.py checks the discharge and the mass balance of the same
+effects; here the invariants are checked after every step. Cases that blow up are strict
+xfails (see test_flows.py).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from engine.particles import FLUID
+
+from . import cases
+from .invariants import STREAM, SURGE, simulate
+
+FAILS = pytest.mark.xfail(strict=True, raises=AssertionError,
+                          reason="the engine blows up (see the comment of the test)")
+
+
+def test_water_leaves_through_an_open_side() -> None:
+    # Hard: at the open end the water loses its support on the outer side: the particles there
+    # are free surface and must fall and flow out, not be sucked back or shot out; every
+    # particle that leaves must be removed and counted, and the energy it carries out is added
+    # back into the balance. 0.5 s: the overfall has drained about a third of the tank.
+    # Measured: density error 0.052, speed 0.83 sqrt(2gH), energy growth -4e-4 M g H.
+    sim, monitor = simulate(cases.open_tank(duration=0.5), SURGE)
+    print(monitor.summary())
+    removed = sim.state.effects["outflow"]["removed"]
+    assert removed > 0.1 * monitor.n_fluid
+    assert np.count_nonzero(sim.state.kind == FLUID) + removed == monitor.n_fluid
+
+
+@FAILS
+def test_water_leaves_through_an_open_side_for_longer() -> None:
+    # The same tank for 1.5 s. Fails: step 261 (t = 0.80 s), a particle at 2.03 m/s
+    # (1.6 sqrt(2gH)) as the tank empties.
+    _, monitor = simulate(cases.open_tank(duration=1.5), SURGE)
+    print(monitor.summary())
+
+
+@FAILS
+def test_dam_break_surge_leaves_through_an_open_end() -> None:
+    # The Martin & Moyce column in a tank 3 a long whose far end is open: the surge runs out.
+    # Fails: step 175 (t = 0.20 s), density error 0.24 after the surge has left; with
+    # h = 1.2 dx a particle goes through the floor at x = 0.031 m (t = 0.228 s, step 164),
+    # at a/dx = 20 at x = 0.034 m (t = 0.177 s).
+    _, monitor = simulate(cases.open_dam_break(10, duration=0.4), SURGE)
+    print(monitor.summary())
+
+
+def test_inflow_stream_runs_into_a_levee() -> None:
+    # Hard: the stream (6 cm at 1 m/s, Froude 1.3) enters through the inflow buffer onto a
+    # dry bed: its front is a thin tongue; it reaches the levee (4 dx thick, 5 dx high, at
+    # 0.7 m) at about 0.36 s and runs up its face. Run to 0.45 s: at 0.555 s (step 483) a jet
+    # at the levee reaches 4.4 m/s (2.1 x the forcing speed), and the run blows up at step
+    # 637 (t = 0.68 s, 15 m/s) as it starts to overtop (test_inflow_stream_overtops_a_levee).
+    # Measured: density error 0.049, speed 1.65 x the forcing speed (a 3.4 m/s particle at the
+    # front at t = 0.17 s), fluid centres stay 0.41 dx outside the levee.
+    data = cases.inflow_levee(levee_x=0.7, duration=0.45)
+    levee = data["obstacles"]["boxes"][0]
+    sim, monitor = simulate(data, STREAM)
+    print(monitor.summary())
+    x = sim.state.position[sim.state.kind == FLUID, 0]
+    assert x.max() > levee["min"][0] - data["dx"]  # the stream is at the levee
+    assert sim.state.effects["inflow"]["emitted"] > 200
+
+
+@FAILS
+def test_inflow_stream_overtops_a_levee() -> None:
+    # The same stream and levee at 0.4 m, for 1 s: it should run up the levee, overtop it and
+    # leave over the open end. Fails: at step 228 (t = 0.28 s) two particles go through the
+    # floor at the foot of the levee (x = 0.357 m, z = -1.1 dx). With the levee at 0.7 m the
+    # stream runs up and starts to overtop at 0.65 s and blows up at step 637 (t = 0.68 s,
+    # 15 m/s); with u = 0.5 m/s a particle goes through the floor at x = 0.24 m (t = 0.32 s);
+    # at dx = 7.5 mm 7.4 m/s at t = 0.30 s; at dx = 5 mm the inflow emits its second column
+    # twice (12 coincident pairs of particles after step 3) and the run fails at step 4.
+    _, monitor = simulate(cases.inflow_levee(duration=1.0), STREAM)
+    print(monitor.summary())

@@ -1,0 +1,77 @@
+"""Water at rest for hundreds to thousands of steps: in a tank, against a levee thinner than the
+kernel support, and on both sides of an opening narrower than the support. Every step is
+checked (tests/stability/invariants.py); the bounds are stated per case with the measured
+worst values beside them.
+
+The 2-D tank does not stay still indefinitely: surface particles beside the side walls start
+to slide after about 2 s and every size tried blows up between 3 and 4.3 s (10 x 10: step 1594
+at t = 3.18 s with dt 2 ms, step 3254 at t = 3.25 s with dt 1 ms; 20 x 20: step 2199 at
+t = 4.28 s), and the spurious speed passes the bound below from about 2.2 s (10 x 10, dt 1 ms)
+or 1.7 s (dt 2 ms); benchmarks/stability_long.py runs those and reports where they fail. The
+blow-up comes after a time, not a number of steps, so the test runs the regime that holds with
+many steps: 2500 steps of 0.5 ms, 1.25 s.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from engine.particles import FLUID
+
+from . import cases
+from .invariants import STILL, simulate
+
+
+def test_still_tank_for_2500_steps() -> None:
+    # Hard: the error of every step accumulates (2500 PPE solves); the free surface meets the
+    # side walls in two corners where the wall stop and the Dirichlet rows compete (the corners
+    # are where the longer runs start to slide).
+    # Measured: density error 0.0027, speed 0.0037 sqrt(2gH), energy growth 1.8e-4 M g H.
+    _, monitor = simulate(cases.still_tank(10, duration=1.25, dt_max=0.0005), STILL)
+    print(monitor.summary())
+    assert monitor.steps == 2500
+
+
+@pytest.mark.parametrize("behind", ["dry", "level"])
+def test_water_rests_against_a_levee_one_spacing_thick(behind: str) -> None:
+    # Hard: the levee is one column of wall particles, a third of the kernel support, so the
+    # water's support reaches through it: into dry space (behind = "dry": the particles at the
+    # levee see a wall with nothing beyond and must not be taken for free surface or pushed
+    # through), or into the water on the other side (behind = "level", the same depth).
+    # Measured: density error 0.009 (dry) / 0.003 (level), speed 0.003-0.004 sqrt(2gH),
+    # fluid centres stay 0.45 dx outside the levee's faces.
+    data = cases.thin_levee(gap_before=0, duration=1.0,
+                            basin_level=16 if behind == "level" else 0)
+    levee = data["obstacles"]["boxes"][0]
+    xl, xr = levee["min"][0], levee["max"][0]
+    sides: dict[str, np.ndarray] = {}
+
+    def same_side(sim, monitor) -> None:  # noqa: ANN001
+        st = sim.state
+        fluid = st.kind == FLUID
+        order = np.argsort(st.ident[fluid])
+        x = st.position[fluid][order, 0]
+        if "left" not in sides:
+            sides["left"] = x < 0.5 * (xl + xr)
+        crossed = (x < xl) != sides["left"]
+        crossed |= (x > xl) & (x < xr)
+        assert not crossed.any(), f"step {monitor.steps}: {int(crossed.sum())} particles " \
+            "crossed the levee"
+
+    _, monitor = simulate(data, STILL, on_step=same_side)
+    print(monitor.summary())
+    assert monitor.steps == 500
+
+
+def test_still_water_on_both_sides_of_an_opening_narrower_than_the_support() -> None:
+    # Hard: the opening of 1.5 dx between the two boxes of a barrier holds one row of
+    # particles, each with walls above and below inside its support (3 dx); at rest with the
+    # same level on both sides, nothing may flow and no particle may be squeezed into a wall.
+    # The barrier is 4 dx thick so that the water on the two sides does not see each other
+    # through it (see test_flows for what a thinner one does).
+    # Measured: density error 0.013, speed 0.004 sqrt(2gH), centres stay 0.45 dx outside.
+    data = cases.gap(opening=1.5, thickness=4, basin_level=14, duration=1.0)
+    _, monitor = simulate(data, STILL)
+    print(monitor.summary())
+    assert monitor.steps == 500

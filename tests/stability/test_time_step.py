@@ -1,0 +1,89 @@
+"""A fixed time step at and past the stability bound, with and without the watchdog.
+
+tests/engine/test_run.py (test_fixed_dt_past_cfl_is_reported_and_the_watchdog_rolls_back)
+already runs the dam break at 5 ms, about twice its CFL bound, where a particle goes through
+the end wall without the watchdog and the run completes after one rollback with it. Here:
+still water, whose bound is the body-force one (C_f sqrt(h / g), 5.6 ms at dx = 5 mm) and
+whose blow-up past it is a slow growth (an oscillation of the column that takes ~80 steps);
+the run with the watchdog is checked on every frame and every step.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+import engine
+from engine.particles import build_particles
+from engine.scene import load_scene
+from engine.simulation import Simulation, State
+from engine.timestep import choose_dt
+from engine.watchdog import SPEED_FACTOR, Watchdog
+
+from . import cases
+from .invariants import STILL, Bounds, check_result
+
+DURATION = 1.0
+FRAMES = [0.0, 0.25, 0.5, 0.75, 1.0]
+# After a rollback the run resumes from a snapshot taken while the oscillation was already
+# growing (up to 25 steps before the trouble), and goes on at half the step: the water moves,
+# within the watchdog's density limit, at a fraction of sqrt(2 g H).
+ROLLED_BACK = Bounds(density_error=0.3, speed_factor=0.5, energy_growth=0.01)
+
+
+def _bound(data: dict) -> float:
+    """The adaptive step bound of the scene at rest (the body-force bound)."""
+    scene = load_scene(data)
+    return choose_dt(scene, 0.0, math.sqrt(sum(c * c for c in scene.gravity_vector))).cfl_bound
+
+
+def _fixed(factor: float) -> tuple[dict, float]:
+    data = cases.still_tank(10, duration=DURATION)
+    dt = factor * _bound(data)
+    return cases.still_tank(10, duration=DURATION, time_step={"dt": dt},
+                            frames=FRAMES), dt
+
+
+def test_fixed_dt_at_the_bound_runs_clean(tmp_path) -> None:
+    # At 0.99 of the bound the still tank runs 1 s (179 steps) with no rollback.
+    # Measured: density error 0.003, speed 0.0056 sqrt(2gH), energy growth 1.6e-4 M g H.
+    data, _ = _fixed(0.99)
+    result = engine.run(data, tmp_path)
+    assert result.report["cfl_violations"] == 0
+    assert result.report["watchdog"]["rollbacks"] == 0
+    monitor = check_result(result.files["result.h5"], load_scene(data), STILL)
+    print(monitor.summary())
+    assert monitor.steps == result.report["steps"] > 150
+
+
+@pytest.mark.parametrize("factor", [2.0, 3.0])
+def test_fixed_dt_past_the_bound_blows_up_and_the_watchdog_recovers(tmp_path,
+                                                                    factor: float) -> None:
+    # Hard: past the bound the tank's oscillation grows by a factor per step; without the
+    # watchdog it trips the watchdog's own criteria within 1 s (measured at 2x: particles
+    # through the side wall at step 84, t = 0.95 s; at 3x: step ~40, t = 0.70 s). With it, the
+    # run goes back to its last snapshot, halves the step and completes.
+    data, dt = _fixed(factor)
+    scene = load_scene(data)
+    particles = build_particles(scene)
+    state = State.at_rest(particles)
+    sim = Simulation(scene, state, alpha=0.0, particles=particles)
+    depth = data["fluid"]["boxes"][0]["max"][1]
+    # The limit engine.run gives its watchdog for this scene (engine/watchdog.py).
+    judge = Watchdog(speed_limit=SPEED_FACTOR * math.sqrt(2 * 9.81 * depth) + 1.0)
+    trouble = None
+    while trouble is None and sim.state.time < DURATION - 1e-9:
+        trouble = judge.trouble(sim.step(dt_cap=DURATION - sim.state.time).values)
+    assert trouble is not None, f"dt = {dt:.4g} s ({factor} x the bound) did not blow up"
+
+    result = engine.run(data, tmp_path)
+    report = result.report
+    assert report["cfl_violations"] > 0
+    assert report["watchdog"]["rollbacks"] >= 1
+    event = report["watchdog"]["events"][0]
+    assert event["rolled_back_to"] < event["time"] and event["dt_scale"] == 0.5
+    assert math.isclose(report["simulated_s"], DURATION)
+    monitor = check_result(result.files["result.h5"], scene, ROLLED_BACK)
+    print(f"trouble without the watchdog: {trouble}; with it: {report['watchdog']['events']}")
+    print(monitor.summary())
