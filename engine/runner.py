@@ -7,6 +7,7 @@ products (XDMF, images, inundation maps) into out_dir.
 
 from __future__ import annotations
 
+import copy
 import json
 import math
 import os
@@ -118,7 +119,24 @@ def run(
 
     while frames_done < len(frame_times) and frame_times[frames_done] <= state.time + EPS_T:
         stage_frame(sim.state.time)
-    watchdog.snapshot(sim)
+    bookmark: dict = {}
+
+    def snapshot() -> None:
+        """The watchdog's snapshot of the state, and of what the run has recorded by then, so
+        that a rollback also takes back the discarded steps' diagnostics, frames and maxima."""
+        watchdog.snapshot(sim)
+        bookmark.update(diag_len=len(diagnostics["time"]), frames_done=frames_done,
+                        cfl_violations=meta["cfl_violations"], grid=copy.deepcopy(grid))
+
+    def roll_back() -> None:
+        nonlocal frames_done, grid
+        for values in diagnostics.values():
+            del values[bookmark["diag_len"]:]
+        frames_done = bookmark["frames_done"]  # later frames are staged again, overwritten
+        meta["cfl_violations"] = bookmark["cfl_violations"]
+        grid = copy.deepcopy(bookmark["grid"])
+
+    snapshot()
     step_wall0 = time.perf_counter()
     t_start = sim.state.time
     steps_this_attempt = 0
@@ -134,6 +152,7 @@ def run(
         if meta["compile_s"] is None:  # the first step compiles the kernels
             meta["compile_s"] = time.perf_counter() - tic
         if not watchdog.after_step(sim, record.values):
+            roll_back()
             continue
         steps_this_attempt += 1
         for k in diagnostics:
@@ -150,9 +169,10 @@ def run(
             stage_frame(sim.state.time)
         phases["output"] += time.perf_counter() - tic
         step = sim.state.step
-        if step % watchdog.every == 0:
-            watchdog.snapshot(sim)
-        if ckpt is not None and step % checkpoint_every == 0:
+        at_checkpoint = ckpt is not None and step % checkpoint_every == 0
+        if step % watchdog.every == 0 and not at_checkpoint:
+            snapshot()
+        if at_checkpoint:
             sim.rebuild()  # the resumed run starts from a re-ordered state: do the same here
             meta.update(frames_done=frames_done, phases=dict(phases), dt_scale=sim.dt_scale,
                         time=sim.state.time, step=step,
@@ -161,6 +181,7 @@ def run(
             grid.write(tmp_grid)
             os.replace(tmp_grid, grid_path)  # before the checkpoint that refers to it
             save_checkpoint(ckpt, sim.state, meta)
+            snapshot()  # a rollback never goes back past the checkpoint on disk
             wall0 = time.perf_counter()
         if progress is not None:
             elapsed = time.perf_counter() - step_wall0

@@ -190,6 +190,8 @@ class Simulation:
 
     # ---- one step --------------------------------------------------------------------------
     def step(self, dt_cap: float = np.inf) -> StepRecord:
+        """One step; dt_cap is the time left to the next output (a frame, the end): the step
+        is shortened so that equal steps land on it (see _toward)."""
         st, sc = self.state, self.scene
         phases: dict[str, float] = defaultdict(float)
         tic = time.perf_counter()
@@ -210,7 +212,7 @@ class Simulation:
         vel = st.velocity[:n]
         speed = np.sqrt(np.einsum("ij,ij->i", vel, vel))
         choice = choose_dt(sc, float(speed.max(initial=0.0)), self.body_accel)
-        dt = min(choice.dt * self.dt_scale, dt_cap)
+        dt = _toward(choice.dt * self.dt_scale, dt_cap)
         ctx = StepContext(n=n, dt=dt, pos=pos, vel=vel, is_fluid=is_fluid, nbrs=nbrs)
 
         # Predictor: u* = u + dt g on fluid (plus the effects' terms); walls rest.
@@ -319,6 +321,18 @@ def lattice_density(dim: int, dx: float, h: float, rho0: float) -> float:
     r = np.sqrt(sum(g * g for g in grids)).ravel()
     w = np.array([kernel(x, h, dim) for x in r])
     return float(rho0 * dx**dim * w.sum())
+
+
+def _toward(dt: float, remaining: float) -> float:
+    """The step toward an output time `remaining` ahead: the allowed dt, shortened so that
+    equal steps land on it. A lone short step just before the output would not do: the relaxed
+    source's alpha (rho0 - rho) / dt^2 makes the velocity correction scale as 1 / dt (a 3.6e-5 s
+    step before a frame of a 1e-3 s stream kicked particles to 14 m/s)."""
+    if remaining <= dt:
+        return remaining
+    if not np.isfinite(remaining):
+        return dt
+    return remaining / np.ceil(remaining / dt * (1.0 - 1e-12))
 
 
 def _lap(phases: dict[str, float], name: str, tic: float) -> float:

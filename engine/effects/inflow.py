@@ -200,11 +200,14 @@ class Inflow(Effect):
         self.forcing_speed = self.record.u_max + math.sqrt(2.0 * g * max(depth_max, 0.0))
 
     # ---- the buffer at time t ----------------------------------------------------------------
+    def _first_column(self, s: float) -> int:
+        """The first column still in the buffer (xi_c < 0) when the stream has travelled s."""
+        return math.floor(s / self.dx - 0.5) + 1
+
     def _columns(self, s: float) -> np.ndarray:
         """Indices c of the columns in the buffer when the stream has travelled s."""
-        first = math.floor(s / self.dx - 0.5) + 1  # xi_c < 0
         last = math.floor((s + self.length) / self.dx - 0.5 + 1e-9)  # xi_c >= -L
-        return np.arange(first, last + 1)
+        return np.arange(self._first_column(s), last + 1)
 
     def _particles(self, columns: np.ndarray, s: float, t: float) -> np.ndarray:
         """Lattice particles of the given columns, from the bed to the surface at time t."""
@@ -245,27 +248,30 @@ class Inflow(Effect):
         st = sim.state
         if self.name not in st.effects:
             next_ident = self.n_initial if self.n_initial is not None else int(st.ident.max()) + 1
-            st.effects[self.name] = {"next_ident": int(next_ident), "emitted": 0, "absorbed": 0}
+            st.effects[self.name] = {"next_ident": int(next_ident), "emitted": 0, "absorbed": 0,
+                                     "next_column": self._first_column(
+                                         self.record.travelled(st.time))}
             self._replace_buffer(sim, st.time, emitted=np.zeros((0, self.dim)))
 
     def after_move(self, sim: Simulation, ctx: StepContext) -> bool:
-        t1 = sim.state.time
-        t0 = t1 - ctx.dt
-        s0, s1 = self.record.travelled(t0), self.record.travelled(t1)
-        before, after = self._columns(s0), self._columns(s1)
-        out = np.setdiff1d(before, after)
-        out = out[s1 - (out + 0.5) * self.dx >= 0.0]  # crossed into the domain
-        emitted = self._particles(out, s1, t1)
-        st = sim.state
+        st, mine = sim.state, sim.state.effects[self.name]
+        t1 = st.time
+        s1 = self.record.travelled(t1)
+        first = self._first_column(s1)
+        # Columns [next_column, first) crossed into the domain since the last emission; the
+        # count is kept (not recomputed from s at the previous step) so that rounding can
+        # never emit a column twice. After a trough (s falling) the columns re-enter.
+        emitted = self._particles(np.arange(mine["next_column"], first), s1, t1)
+        mine["next_column"] = first
         back = (st.kind == FLUID) & (self._xi(st.position) < 0.0)
-        fresh = self._particles(after, s1, t1)
+        fresh = self._particles(self._columns(s1), s1, t1)
         buf = st.kind == BUFFER
         if not len(emitted) and not back.any() and int(buf.sum()) == len(fresh):
             st.position[buf] = fresh  # the same particles, moved: no re-ordering needed
             st.velocity[buf] = self._velocity(len(fresh), t1)
             st.pressure[buf] = 0.0
             return False
-        st.effects[self.name]["absorbed"] += int(back.sum())
+        mine["absorbed"] += int(back.sum())
         st.permute(np.flatnonzero(~back))
         self._replace_buffer(sim, t1, emitted)
         return True

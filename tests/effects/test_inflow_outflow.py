@@ -32,7 +32,8 @@ def _channel(**inflow) -> dict:
 def test_inflow_delivers_the_prescribed_discharge(tmp_path):
     # Supercritical stream (Froude 2) onto a dry bed: the discharge through a section half way
     # down the channel, once the front has passed, must be h u within 5 %. Hard for SPH: the
-    # front of the stream is a thin free-surface tongue on a dry floor.
+    # front of the stream is a thin free-surface tongue on a dry floor. (Before steps toward a
+    # frame were evened out, a 3.6e-5 s step before a frame kicked the stream to 14 m/s.)
     h, u = 0.1, 2.0
     result = run(_channel(height=h, velocity=u), tmp_path)
     volume, x_section = 0.02**2, 0.4
@@ -55,7 +56,7 @@ def test_inflow_delivers_the_prescribed_discharge(tmp_path):
     assert report["effects"]["outflow"]["removed_particles"] > 0
     # Speed bound: the stream plus the dam-break front speed 2 sqrt(g h) (Ritter), doubled.
     assert report["max_speed"] < 2 * (u + 2 * math.sqrt(G * h))
-    assert report["watchdog"]["rollbacks"] <= 1  # the first lone column (see docs/engine.md)
+    assert report["watchdog"]["rollbacks"] == 0
 
 
 def test_open_side_drains_a_tank_and_keeps_the_mass_balance():
@@ -149,3 +150,24 @@ def test_bad_inflow_is_refused_with_the_field(inflow, message):
         load_scene({"dimensions": 2,
                     "domain": {"min": [0, 0], "max": [1, 0.3], "open_sides": ["+x"]},
                     "dx": 0.02, "duration": 0.1, "effects": {"inflow": inflow}})
+
+
+def test_no_column_is_emitted_twice():
+    # At 0.4 dx per step the travelled distance of one step's end and the next step's start
+    # differ by rounding; emission counts columns, so no two particles ever coincide.
+    scene = load_scene({
+        "dimensions": 2, "domain": {"min": [0, 0], "max": [0.3, 0.2], "open_sides": ["+x"]},
+        "dx": 0.005, "duration": 0.05, "time_step": {"cfl": 0.25, "max": 0.002},
+        "alpha": 0.0, "effects": {"inflow": {"side": "-x", "height": 0.06, "velocity": 1.0}}})
+    particles = build_particles(scene)
+    sim = Simulation(scene, State.at_rest(particles), alpha=0.0, particles=particles)
+    for _ in range(12):
+        sim.step()
+        fluid = sim.state.position[sim.state.kind == FLUID]
+        if len(fluid) > 1:
+            gaps = np.linalg.norm(fluid[:, None] - fluid[None], axis=2)
+            np.fill_diagonal(gaps, np.inf)
+            assert gaps.min() > 0.5 * scene.dx
+    # 12 levels below 0.06 m; columns c = 0, 1, ... cross when s = (c + 1/2) dx
+    columns = int(np.floor(1.0 * sim.state.time / scene.dx - 0.5)) + 1
+    assert sim.state.effects["inflow"]["emitted"] == 12 * columns
