@@ -4,12 +4,12 @@
 
 Scene: 3-D still water, a block of 30 x 30 x 12 lattice sites (dx = 0.02 m, 10,800 fluid
 particles) held between the -x wall of the tank and a wall box, beyond which the floor extends
-in +x so that the dry floor area is 0, 1 and 4 times the wet footprint. Wall particles join the neighbour search and the PPE only
-near fluid (engine.active), so the three should cost the same per step; the dry floor only
-adds to the model's size (memory, the per-step cell index of every particle). Each size runs
-`repeats` times, interleaved (0x, 1x, 4x, 0x, ...), after a warm-up that takes Numba's
-compilation and the cold-start PPE solves out of the timing; the figure is the median wall
-time per step and the ratio to the 0x scene, measured in the same run.
+in +x so that the dry floor area is 0, 1 and 4 times the wet footprint. Wall particles join
+the neighbour search and the PPE only near fluid (engine.active), so the three should cost the
+same per step; the dry floor only adds to the model's size (memory, the per-step cell index of
+every particle). Each size runs `repeats` times, interleaved (0x, 1x, 4x, 0x, ...), after a
+warm-up that takes Numba's compilation and the cold-start PPE solves out of the timing; the
+figure is the median wall time per step and the ratio to the 0x scene, measured in one run.
 """
 
 from __future__ import annotations

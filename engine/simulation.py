@@ -324,15 +324,17 @@ def lattice_density(dim: int, dx: float, h: float, rho0: float) -> float:
 
 
 def _toward(dt: float, remaining: float) -> float:
-    """The step toward an output time `remaining` ahead: the allowed dt, shortened so that
-    equal steps land on it. A lone short step just before the output would not do: the relaxed
-    source's alpha (rho0 - rho) / dt^2 makes the velocity correction scale as 1 / dt (a 3.6e-5 s
-    step before a frame of a 1e-3 s stream kicked particles to 14 m/s)."""
-    if remaining <= dt:
+    """The step toward an output time `remaining` ahead: the allowed dt, except that the last
+    two steps before the output share what is left equally. A lone short step just before the
+    output would not do: the relaxed source's alpha (rho0 - rho) / dt^2 makes the velocity
+    correction scale as 1 / dt (a 3.6e-5 s step before a frame of a 1e-3 s stream kicked
+    particles to 14 m/s). Only the last two steps change, so runs far from an output keep
+    their step sequence."""
+    if remaining <= dt * (1.0 + 1e-9):  # rounding must not split the last step in two
         return remaining
-    if not np.isfinite(remaining):
-        return dt
-    return remaining / np.ceil(remaining / dt * (1.0 - 1e-12))
+    if remaining < 2.0 * dt:
+        return 0.5 * remaining
+    return dt
 
 
 def _lap(phases: dict[str, float], name: str, tic: float) -> float:

@@ -39,14 +39,14 @@ BELOW_TOL = 0.05  # of dx, see the module docstring
 @pytest.mark.slow
 def test_still_water_over_demo_terrain(tmp_path: Path) -> None:
     data = json.loads(write_demo(tmp_path, "small").read_text())
-    # 1 s, not the 2 s the issue asks for: at 2 s the water is no longer still (speeds of
-    # 0.38 m/s, a watchdog rollback at 1.0 s, a particle 0.26 dx below the ground); see the
-    # issue note.
-    data["duration"] = 1.0
-    data["outputs"] = {"frames": [0.0, 1.0], "images": False}
+    # 2 s, as the issue asks (measured: speeds 0.06 m/s, no rollback, no particle below the
+    # ground; before the last two steps to an output were evened out it failed at 2 s).
+    data["duration"] = 2.0
+    data["outputs"] = {"frames": [0.0, 2.0], "images": False}
     scene = load_scene(data)
     model = build_terrain_model(scene)
     result = engine.run(scene, tmp_path / "out")
+    assert result.report["watchdog"]["rollbacks"] == 0
     pos, vel, kind = _last_frame(result.files["result.h5"])
     fluid = pos[kind == 0]
     u = vel[kind == 0]
@@ -70,9 +70,8 @@ def test_still_water_over_monai(tmp_path: Path) -> None:
     # The shore and the valley only (a few thousand particles); box walls close the crop.
     data["domain"]["min"][:2] = [1.5, 0.8]
     data["domain"]["max"][:2] = [5.4, 2.6]
-    # 1 s, not the 2 s the issue asks for: at 2 s the water is no longer still (speeds of
-    # 0.38 m/s, a watchdog rollback at 1.0 s, a particle 0.26 dx below the ground); see the
-    # issue note.
+    # 1 s, not the 2 s the issue asks for: at 2 s the water is no longer still (measured
+    # 0.28 m/s against the 0.12 m/s bound, a particle 0.22 dx below the ground).
     data["duration"] = 1.0
     data["outputs"] = {"frames": [0.0, 1.0], "images": False}
     scene = load_scene(data)
