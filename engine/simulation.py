@@ -143,6 +143,8 @@ class Simulation:
         self.grid = CellGrid.covering(self.lo - margin, self.hi + margin, sc.support)
         self.solver = PressureSolver(sc.solver.method, sc.solver.rtol, sc.solver.maxiter)
         self.body_accel = float(np.linalg.norm(self.gravity))
+        # rho0 |g| times the domain height: no still water reaches it
+        self.p_ref_cap = self.rho0 * self.body_accel * float(self.hi[-1] - self.lo[-1])
         self.dt_scale = 1.0  # lowered by the watchdog after a blow-up
         self._cold = not np.any(self.state.pressure)
         if self.effects is None:
@@ -258,7 +260,12 @@ class Simulation:
             tic = _lap(phases, "ppe_solve", tic)
         self._cold = False
 
-        acc = pressure_acceleration(pos, p, p_last, nbrs.indptr, nbrs.nbr, nbrs.fij, self.volume,
+        # The last pressure cancels the symmetric gradient's error on a truncated support
+        # (engine.operators.pressure_acceleration); it is explicit, so where it is far above
+        # the scene's hydrostatic scale (an impact) it is capped there: uncapped, the lagged
+        # impact pressure at a thinning sheet made the 1:10 run-up blow up at 0.23 s.
+        p_ref = np.clip(p_last, -self.p_ref_cap, self.p_ref_cap)
+        acc = pressure_acceleration(pos, p, p_ref, nbrs.indptr, nbrs.nbr, nbrs.fij, self.volume,
                                     is_fluid, self.rho_g, self.rho0, wet)
         tic = _lap(phases, "sums", tic)
 

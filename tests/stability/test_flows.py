@@ -63,13 +63,13 @@ def test_sheet_runs_up_a_dry_one_in_ten_slope() -> None:
     print(monitor.summary())
 
 
-@FAILS
 def test_sheet_runs_up_a_smooth_slope() -> None:
     # The same with no staircase: a flat bed and gravity tilted by atan(0.1), so the bed rises
-    # 1 in 10 in the direction of the flow. Fails: step 101 (t = 0.133 s), a spurious jet of
-    # 2.1 sqrt(2gH) inside the column; it blows up at step 207 (t = 0.23 s, 17 m/s) at
-    # the foot of the back wall, which the column has left. With h = 1.2 dx particles
-    # go through the floor near x = 4-8 dx between t = 0.20 and 0.30 s.
+    # 1 in 10 in the direction of the flow. Hard: the sheet thins to a few particles as it
+    # runs up the dry bed. It blew up (step 207, t = 0.23 s, 17 m/s at the foot of the back
+    # wall the column had left) until the lagged pressure in the gradient was capped at the
+    # domain's hydrostatic scale (engine.simulation, p_ref_cap). Measured since: 458 steps,
+    # density error 0.065, speed 1.72 x 1.12 m/s, energy growth 0.0098 M g H.
     _, monitor = simulate(cases.tilted_runup(duration=0.6), IMPACT)
     print(monitor.summary())
 
