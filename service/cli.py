@@ -1,4 +1,4 @@
-"""The `runup` command: serve, worker, submit, status, run, demo, estimate, terrain."""
+"""The `runup` command: serve, worker, submit, status, run, demo, estimate, terrain, bench."""
 
 from __future__ import annotations
 
@@ -173,11 +173,34 @@ def cmd_estimate(args: argparse.Namespace) -> int:
     except (ValueError, engine.SceneError, engine.TerrainError) as exc:
         print(f"invalid scene: {exc}", file=sys.stderr)
         return 2
-    print(f"particles     {est.particles:,}")
+    print(f"particles     {est.particles:,} ({est.active_particles:,} in a step)")
     print(f"memory        {est.memory_bytes / 1e6:,.1f} MB")
-    print(f"steps         {est.steps:,}")
-    print(f"wall time     {est.wall_seconds:,.0f} s (rough)")
+    print(f"steps         {est.steps:,} (flow speed {est.flow_speed:.3g} m/s)")
+    print(f"wall time     {est.wall_seconds:,.0f} s (cost model {est.cost_model})")
+    band = est.error_band
+    if band is not None and band["value"] is not None:
+        print(f"error         {band['metric']} {band['value']:.3g} ({band['low']:.3g}-"
+              f"{band['high']:.3g}) from {band['case']} at {band['resolution_label']} = "
+              f"{band['resolution']:.3g}" + (" (extrapolated)" if band["extrapolated"] else ""))
+    if est.unmeasured_effects:
+        print(f"not in the cost model: {', '.join(est.unmeasured_effects)}")
     return 0
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    from service.accuracy import run
+
+    return run(args)
+
+
+def _add_bench(sub: argparse._SubParsersAction) -> None:
+    from service.accuracy import add_arguments
+
+    p = sub.add_parser("bench", help="benchmarks (accuracy against wall time)")
+    kinds = p.add_subparsers(dest="bench", required=True)
+    p = kinds.add_parser("accuracy", help="accuracy ladder, cost law, plots (docs/accuracy.md)")
+    add_arguments(p)
+    p.set_defaults(func=cmd_bench)
 
 
 def _add_terrain(sub: argparse._SubParsersAction) -> None:
@@ -236,6 +259,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_estimate)
 
     _add_terrain(sub)
+    _add_bench(sub)
     return parser
 
 

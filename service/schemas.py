@@ -64,6 +64,20 @@ class Terrain(BaseModel):
     info: dict[str, Any] = Field(default_factory=dict, description="The terrain code's report")
 
 
+class ErrorBand(BaseModel):
+    """The accuracy ladder's error at the scene's resolution (docs/accuracy.md)."""
+
+    case: str = Field(description="the measured case it comes from, e.g. dam_break_2d")
+    reference: str | None = None
+    metric: str = Field(description="e.g. front_rms (Martin & Moyce surge front, RMS of x/a)")
+    resolution_label: str = Field(description="what `resolution` counts, e.g. 'a / dx'")
+    resolution: float
+    value: float | None = Field(description="log-log interpolated between the ladder's rungs")
+    low: float | None
+    high: float | None
+    extrapolated: bool = Field(description="the resolution lies outside the measured rungs")
+
+
 class EstimateOut(BaseModel):
     particles: int
     memory_bytes: int
@@ -71,6 +85,13 @@ class EstimateOut(BaseModel):
     wall_seconds: float
     within_limits: bool
     limits: dict[str, float]
+    active_particles: int = Field(0, description="fluid + walls in a step, mean over the run")
+    flowing: bool = False
+    flow_speed: float = Field(0.0, description="u_max used for the step count (m/s)")
+    error_band: ErrorBand | None = None
+    unmeasured_effects: list[str] = Field(
+        default_factory=list, description="enabled effects the cost model has no term for")
+    cost_model: str = ""
 
 
 def iso(t: float | None) -> str | None:

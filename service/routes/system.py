@@ -22,7 +22,8 @@ router = APIRouter(tags=["system"], responses=PROBLEM_RESPONSES)
 
 @router.post("/v1/estimates", response_model=EstimateOut)
 def post_estimate(scene: Scene, store: Store, settings: AppSettings, owner: Owner) -> EstimateOut:
-    """Particles, memory and a rough wall time for a scene, without queueing it."""
+    """Particles, memory, steps, the cost model's wall time and the expected error band
+    (docs/accuracy.md) for a scene, without queueing it."""
     resolved = resolve_terrains(scene, store, owner)
     try:
         est = estimate(resolved)
@@ -36,6 +37,9 @@ def post_estimate(scene: Scene, store: Store, settings: AppSettings, owner: Owne
         wall_seconds=est.wall_seconds, within_limits=within,
         limits={"max_particles": settings.max_particles, "max_duration": settings.max_duration,
                 "wall_time_limit": settings.wall_time_limit},
+        active_particles=est.active_particles, flowing=est.flowing, flow_speed=est.flow_speed,
+        error_band=est.error_band, unmeasured_effects=est.unmeasured_effects,
+        cost_model=est.cost_model,
     )
 
 

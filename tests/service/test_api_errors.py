@@ -140,6 +140,8 @@ def test_jobs_resource(api: Api) -> None:
 
         est = c.post("/v1/estimates", json=tiny_scene()).json()
         assert 100 < est["particles"] < 2000 and est["within_limits"]
+        assert 0 < est["active_particles"] <= est["particles"] and est["flowing"]
+        assert est["error_band"]["case"] == "dam_break_2d"  # half a tank of water falls
         metrics = c.get("/metrics").text
         assert 'runup_jobs{state="cancelled"} 1' in metrics
         assert 'runup_jobs{state="queued"} 4' in metrics
