@@ -282,8 +282,9 @@ def _panel(ax, recs: list[dict], metric: str, case) -> None:  # noqa: ANN001
                             xytext=(4, 4), fontsize=7)
     ax.set_xscale("log")
     ax.set_yscale("log")
-    for axis in (ax.xaxis, ax.yaxis):
-        axis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+    for axis, (lo, hi) in ((ax.xaxis, ax.get_xlim()), (ax.yaxis, ax.get_ylim())):
+        wide = math.log10(hi / lo) > 2  # over two decades: label the decades only
+        axis.set_major_locator(LogLocator(subs=(1.0,) if wide else (1.0, 2.0, 5.0)))
         axis.set_major_formatter(FormatStrFormatter("%g"))
         axis.set_minor_formatter(NullFormatter())
     ax.set_xlabel("wall time (s), median of runs")
