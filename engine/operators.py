@@ -22,8 +22,9 @@ def laplacian_weight(fij: float, r2: float, volume: float, eta2: float) -> float
 
 
 @nb.njit(cache=True, parallel=True)
-def vector_laplacian(pos, field, indptr, nbr, fij, volume, eta2):
-    """<lap u>_i for a vector field (viscous term)."""
+def vector_laplacian(pos, field, weight, indptr, nbr, fij, volume, eta2):
+    """sum_j c_ij (w_i + w_j) / 2 (u_j - u_i): <lap u>_i for w = 1, the viscous term
+    <div (nu grad u)>_i for w = nu (pairwise symmetric, so it conserves momentum)."""
     n, dim = pos.shape
     out = np.zeros((n, dim))
     for i in nb.prange(n):
@@ -32,7 +33,7 @@ def vector_laplacian(pos, field, indptr, nbr, fij, volume, eta2):
             if j == i:
                 continue
             r2 = dist2(pos, i, j)
-            c = laplacian_weight(fij[k], r2, volume, eta2)
+            c = laplacian_weight(fij[k], r2, volume, eta2) * 0.5 * (weight[i] + weight[j])
             for a in range(dim):
                 out[i, a] += c * (field[j, a] - field[i, a])
     return out

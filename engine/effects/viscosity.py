@@ -2,7 +2,7 @@
 sub-particle-scale eddy viscosity (the SPS model of Gotoh, Shibahara & Sakai 2001, as in
 Lo & Shao 2002's ISPH): nu_t = (C_s dx)^2 |S|, |S| = sqrt(2 S:S) with S the strain rate.
 
-The turbulent term uses the Morris Laplacian with the pair viscosity (nu_i + nu_j) / 2, so it
+Both use engine.operators.vector_laplacian with the pair viscosity (nu_i + nu_j) / 2, so it
 stays symmetric and dissipative. Its viscous time-step bound is not added: for the tsunami
 scales it is far above the CFL bound ((0.12 * 4 m)^2 * 2.5 1/s = 0.6 m^2/s gives 3 s at
 dx = 4 m, against a CFL step of 0.1 s).
@@ -16,8 +16,7 @@ import numba as nb
 import numpy as np
 
 from engine.effects import Effect, StepContext
-from engine.neighbours import dist2
-from engine.operators import laplacian_weight, vector_laplacian
+from engine.operators import vector_laplacian
 
 if TYPE_CHECKING:
     from engine.particles import ParticleSet
@@ -52,22 +51,6 @@ def strain_rate_magnitude(pos, vel, water, indptr, nbr, fij, volume):
     return out
 
 
-@nb.njit(cache=True, parallel=True)
-def variable_viscous_term(pos, vel, nu, indptr, nbr, fij, volume, eta2):
-    """sum_j c_ij (nu_i + nu_j) / 2 (u_j - u_i): the Morris form with a pair viscosity."""
-    n, dim = pos.shape
-    out = np.zeros((n, dim))
-    for i in nb.prange(n):
-        for k in range(indptr[i], indptr[i + 1]):
-            j = nbr[k]
-            if j == i:
-                continue
-            c = laplacian_weight(fij[k], dist2(pos, i, j), volume, eta2) * 0.5 * (nu[i] + nu[j])
-            for a in range(dim):
-                out[i, a] += c * (vel[j, a] - vel[i, a])
-    return out
-
-
 class Viscosity(Effect):
     name = "viscosity"
 
@@ -85,11 +68,10 @@ class Viscosity(Effect):
                                            nb_.fij, sim.volume)
             nu = self.nu + self.cs_dx2 * strain
             self._nu_t_max = float(self.cs_dx2 * strain.max(initial=0.0))
-            term = variable_viscous_term(ctx.pos, ctx.vel, nu, nb_.indptr, nb_.nbr, nb_.fij,
-                                         sim.volume, sim.eta2)
         else:
-            term = self.nu * vector_laplacian(ctx.pos, ctx.vel, nb_.indptr, nb_.nbr, nb_.fij,
-                                              sim.volume, sim.eta2)
+            nu = np.full(ctx.n, self.nu)
+        term = vector_laplacian(ctx.pos, ctx.vel, nu, nb_.indptr, nb_.nbr, nb_.fij, sim.volume,
+                                sim.eta2)
         ctx.ustar[ctx.is_fluid] += ctx.dt * term[ctx.is_fluid]
 
     def values(self, sim: Simulation) -> dict[str, float]:

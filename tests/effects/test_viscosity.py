@@ -6,7 +6,7 @@ import h5py
 import numpy as np
 import pytest
 
-from engine.effects.viscosity import strain_rate_magnitude, variable_viscous_term
+from engine.effects.viscosity import strain_rate_magnitude
 from engine.neighbours import CellGrid, find_neighbours
 from engine.operators import vector_laplacian
 from engine.runner import run
@@ -37,18 +37,22 @@ def test_strain_rate_of_simple_shear_is_the_shear_rate(gamma):
     assert s[inner] == pytest.approx(gamma, rel=0.01)
 
 
-def test_constant_pair_viscosity_is_the_laminar_term():
-    # With the same nu everywhere the SPS form reduces to nu lap u exactly.
+def test_variable_viscosity_term_conserves_momentum_and_is_linear_in_nu():
+    # The pair form (nu_i + nu_j) / 2 is antisymmetric in i, j: the viscous forces of a
+    # closed set of particles sum to zero for any nu field; and it is nu lap u for constant nu.
     dx = 0.01
     pos = _lattice(dx, 16)
     rng = np.random.default_rng(3)
     vel = rng.normal(size=pos.shape)
     nb = _neighbours(pos, dx)
-    nu = np.full(len(pos), 2e-3)
     eta2 = 0.01 * dx * dx
-    lam = vector_laplacian(pos, vel, nb.indptr, nb.nbr, nb.fij, dx * dx, eta2)
-    var = variable_viscous_term(pos, vel, nu, nb.indptr, nb.nbr, nb.fij, dx * dx, eta2)
-    assert np.allclose(var, 2e-3 * lam, rtol=1e-12, atol=1e-12)
+    nu = rng.uniform(1e-6, 1e-2, size=len(pos))
+    term = vector_laplacian(pos, vel, nu, nb.indptr, nb.nbr, nb.fij, dx * dx, eta2)
+    assert np.abs(term.sum(axis=0)).max() < 1e-9 * np.abs(term).sum()
+    ones = np.ones(len(pos))
+    lap = vector_laplacian(pos, vel, ones, nb.indptr, nb.nbr, nb.fij, dx * dx, eta2)
+    const = vector_laplacian(pos, vel, 2e-3 * ones, nb.indptr, nb.nbr, nb.fij, dx * dx, eta2)
+    assert np.allclose(const, 2e-3 * lap, rtol=1e-12, atol=1e-15)
 
 
 def test_sps_eddy_viscosity_follows_the_collapse_of_a_column(tmp_path):
