@@ -28,6 +28,10 @@ def resolve_terrains(scene: Scene, store: JobStore, owner: str) -> Scene:
                                 "(upload it with POST /v1/terrains)")
         return row["path"]
 
+    inflow = scene.effects.inflow
+    if inflow is not None and inflow.file is not None:
+        raise scene_problem("effects.inflow.file", "a server file cannot be named over the API; "
+                            "give the record's rows as effects.inflow.series")
     changes: dict = {}
     if scene.terrain is not None:
         changes["terrain"] = scene.terrain.model_copy(

@@ -86,6 +86,9 @@ def test_scene_errors_name_the_field(api: Api) -> None:
                 still_water_level=0.5,
             ),
             "nonsense": {**tiny_scene(), "nonsense": 1},
+            # Over the API an inflow record comes inline, never as a path on the server.
+            "effects.inflow.file": tiny_scene(effects={"inflow": {
+                "side": "-x", "file": "/etc/passwd"}}),
         }
         for field, scene in cases.items():
             body = _assert_problem(c.post("/v1/jobs", json=scene), 422)
