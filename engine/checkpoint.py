@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -32,6 +33,14 @@ def save_checkpoint(path: Path, state: State, meta: dict) -> None:
                            dtype=np.uint8),
     )
     os.replace(tmp, path)
+
+
+def remove_checkpoint(path: Path) -> None:
+    """Remove a checkpoint and what lies beside it (staged frames, the inundation grid), once
+    the run it belongs to has finished."""
+    path.unlink(missing_ok=True)
+    shutil.rmtree(path.with_name(path.name + ".frames"), ignore_errors=True)
+    path.with_name(path.name + ".inundation.h5").unlink(missing_ok=True)
 
 
 def load_checkpoint(path: Path) -> tuple[State, dict]:

@@ -6,7 +6,6 @@ import argparse
 import json
 import logging
 import os
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -132,8 +131,9 @@ def run_scene(scene_data: dict | str, out: Path, max_particles: int | None) -> i
     bar.n = scene.duration
     bar.close()
     # The run finished: nothing to resume (the engine stages frames beside the checkpoint).
-    (out / "checkpoint.h5").unlink(missing_ok=True)
-    shutil.rmtree(out / "checkpoint.h5.frames", ignore_errors=True)
+    from engine.checkpoint import remove_checkpoint
+
+    remove_checkpoint(out / "checkpoint.h5")
     for name, path in sorted(result.files.items()):
         print(f"{name}: {path}")
     return 0

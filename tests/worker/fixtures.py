@@ -125,4 +125,5 @@ def engine_ready(tmp_path_factory: pytest.TempPathFactory) -> Path:
         pytest.skip("engine.run is not implemented yet")
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-4000:]
     assert (out / "result.h5").is_file()
+    assert not list(out.glob("checkpoint*")), "a finished run leaves no checkpoint files"
     return out
