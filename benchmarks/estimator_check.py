@@ -7,6 +7,8 @@ calibration cache, as the estimate assumes.
 
     /work/venv/bin/python benchmarks/estimator_check.py            # ~5-10 min on the VM
     /work/venv/bin/python benchmarks/estimator_check.py --only taro-demo --repeats 1 --append
+    /work/venv/bin/python benchmarks/estimator_check.py --repredict   # no runs: the estimates
+                                      # of service/cost_model.json against the measured times
 """
 
 from __future__ import annotations
@@ -122,6 +124,23 @@ def measure(name: str, data: dict, repeats: int) -> dict:
     }
 
 
+def repredict(row: dict, data: dict) -> dict:
+    """The row's estimate again from the current cost model (its measured runs kept)."""
+    from engine.scene import load_scene
+    from service.estimates import estimate
+
+    est = estimate(load_scene(_scene(row["scene"], data)))
+    row["predicted"].update(wall_s=est.wall_seconds, steps=est.steps,
+                            active=est.active_particles, particles=est.particles,
+                            flowing=est.flowing, error_band=est.error_band)
+    if "measured" in row:
+        m = row["measured"]
+        row["ratio"] = {"wall_s": est.wall_seconds / m["wall_s"], "steps": est.steps / m["steps"],
+                        "active": est.active_particles / m["active"]}
+    row["repredicted"] = True
+    return row
+
+
 def table(rows: list[dict]) -> str:
     lines = ["| scene | dim | particles (fluid) | in a step: predicted / measured | steps: "
              "predicted / measured | wall s: predicted / measured (median) | ratio |",
@@ -147,9 +166,20 @@ def main() -> int:
                     "estimator_check.json")
     ap.add_argument("--append", action="store_true",
                     help="add the rows to --out (replacing rows of the same scene)")
+    ap.add_argument("--repredict", action="store_true",
+                    help="no runs: recompute the estimates in --out with the current model")
     args = ap.parse_args()
     from engine.validation.ladder import warm_up
     from service.cost_model import load_model
+
+    if args.repredict:
+        out = json.loads(args.out.read_text())
+        every = {**SCENES, **{k: f() for k, f in EXTRA.items()}}
+        out["rows"] = [repredict(r, every[r["scene"]]) for r in out["rows"]]
+        out["model_engine_commit"] = load_model().fit.get("engine_commit")
+        args.out.write_text(json.dumps(out, indent=1) + "\n")
+        print(table(out["rows"]))
+        return 0
 
     names = args.only.split(",") if args.only else list(SCENES)
     scenes = {**SCENES, **{k: f() for k, f in EXTRA.items() if k in names}}

@@ -102,7 +102,8 @@ def cost_rows(records: list[dict]) -> list:
         rows.append(CostRow(dimensions=rec["dimensions"], particles=t["active_mean"],
                             steps=t["steps"], wall_s=t["wall_s"],
                             flowing=water_drop(sc) > sc.dx, effects=_effects(sc),
-                            amg=uses_amg(sc, t["active_mean"])))
+                            amg=uses_amg(sc, t["active_mean"]),
+                            first_step_s=t.get("compile_s")))
     return rows
 
 

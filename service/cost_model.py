@@ -1,13 +1,16 @@
 """The cost law fitted to the accuracy ladder's runs, and the error bands measured by it.
 
-    wall_s = c_run + c_particle * N + c_step * steps
+    wall_s = c_run + c_particle * N + c_amg_setup * N * amg + c_step * steps
              + steps * N * (c_particle_step + c_amg * amg + c_flow_amg * flowing * amg
                             + sum_k c_k * effect_k)
              + c_flow * steps * N**q * flowing * (1 - amg)
 
 per dimension (2-D and 3-D have their own c's, q is shared): N is the number of particles in
 a step (fluid plus the active walls, engine.active); c_particle is the once-a-run cost per
-particle (building the model, the first PPE solves, the output files); `amg` is 1 when the
+particle (building the model, the first PPE solves, the output files) and c_amg_setup the
+extra once-a-run cost per particle of an AMG run (the first hierarchy setups of the start,
+before the hierarchy is reused: measured apart since the still-water cost rungs are run at two
+durations, benchmarks/cost_rungs.py); `amg` is 1 when the
 PPE is solved with AMG (solver "amg", or "auto" from engine.ppe.solve.AUTO_AMG_THRESHOLD
 rows: each hierarchy rebuild, at re-orderings and when it goes stale, costs a setup);
 `flowing` is 1 for a scene whose water is not at rest: its PPE needs more iterations a step,
@@ -34,7 +37,7 @@ import numpy as np
 from scipy.optimize import nnls
 
 MODEL_PATH = Path(__file__).with_name("cost_model.json")
-BASE_TERMS = ("run", "particle", "step", "particle_step", "amg", "flow", "flow_amg")
+BASE_TERMS = ("run", "particle", "amg_setup", "step", "particle_step", "amg", "flow", "flow_amg")
 EXPONENTS = tuple(round(1.0 + 0.01 * k, 2) for k in range(101))  # 1.0 .. 2.0
 
 
@@ -49,6 +52,12 @@ class CostRow:
     flowing: bool = False
     effects: tuple[str, ...] = ()
     amg: bool = False
+    # report.json's first-step time (`compile_s`); when every row of a dimension has it, the
+    # once-a-run terms are fitted to the first step's excess over the run's mean step
+    first_step_s: float | None = None
+
+
+ONCE_TERMS = ("run", "particle", "amg_setup")
 
 
 @dataclass
@@ -74,7 +83,8 @@ class CostModel:
         return sorted(e for e in effects if f"effect:{e}" not in known)
 
     def to_json(self) -> dict:
-        return {"law": "wall_s = c_run + c_particle N + c_step steps + steps N (c_particle_step"
+        return {"law": "wall_s = c_run + c_particle N + c_amg_setup N amg + c_step steps"
+                       " + steps N (c_particle_step"
                        " + c_amg amg + c_flow_amg flowing amg + sum_k c_effect:k) + c_flow "
                        "steps N^q flowing (1 - amg) (q = exponent)",
                 "exponent": self.exponent, "coefficients": self.coefficients,
@@ -92,7 +102,8 @@ def _terms(particles: float, steps: float, flowing: bool, effects: Iterable[str]
            exponent: float) -> dict[str, float]:
     n = max(particles, 1.0)
     work = steps * n
-    terms = {"run": 1.0, "particle": n, "step": float(steps), "particle_step": work,
+    terms = {"run": 1.0, "particle": n, "amg_setup": n if amg else 0.0, "step": float(steps),
+             "particle_step": work,
              "amg": work if amg else 0.0,
              "flow": steps * n**exponent if flowing and not amg else 0.0,
              "flow_amg": work if flowing and amg else 0.0}
@@ -108,20 +119,44 @@ def _design(rows: Sequence[CostRow], exponent: float, names: list[str]) -> np.nd
     return x
 
 
+def _nnls_scaled(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """NNLS with the used columns scaled to O(1) (well conditioned over 10 orders of
+    magnitude); unused (all-zero) columns get 0."""
+    out = np.zeros(a.shape[1])
+    used = np.any(a != 0, axis=0)
+    if not used.any():
+        return out
+    scale = np.abs(a[:, used]).max(axis=0)
+    sol, _ = nnls(a[:, used] / scale, b)
+    out[used] = sol / scale
+    return out
+
+
 def _fit_dimension(rows: Sequence[CostRow], exponent: float) -> tuple[dict[str, float], float]:
-    """NNLS on relative residuals; returns coefficients and the sum of squared residuals."""
+    """NNLS on relative residuals; returns coefficients and the sum of squared residuals.
+
+    With first-step times on every row, the once-a-run terms (ONCE_TERMS) are fitted first,
+    in seconds, to the first step's excess over the run's mean step (what a run pays once:
+    the model build, the cold PPE solve, the first AMG setup), and the other terms then to
+    the rest of the wall time; otherwise all terms together to the wall time."""
     effects = sorted({e for r in rows for e in r.effects})
     names = list(BASE_TERMS) + [f"effect:{e}" for e in effects]
     x = _design(rows, exponent, names)
     y = np.array([r.wall_s for r in rows])
-    used = np.any(x != 0, axis=0)
-    # Scale columns to O(1) so that NNLS is well conditioned over 10 orders of magnitude.
-    a = x[:, used] / y[:, None]
-    scale = np.abs(a).max(axis=0)
-    b, _ = nnls(a / scale, np.ones(len(rows)))
     coef = dict.fromkeys(names, 0.0)
-    for name, value in zip(np.array(names)[used], b / scale, strict=True):
-        coef[str(name)] = float(value)
+    once = np.array([n in ONCE_TERMS for n in names])
+    if all(r.first_step_s is not None for r in rows):
+        excess = np.array([max(float(r.first_step_s) - r.wall_s / max(r.steps, 1.0), 0.0)
+                           for r in rows])
+        b_once = _nnls_scaled(x[:, once], excess)
+        rest = y - x[:, once] @ b_once
+        b_rest = _nnls_scaled(x[:, ~once] / y[:, None], rest / y)
+        values = np.zeros(len(names))
+        values[once], values[~once] = b_once, b_rest
+    else:
+        values = _nnls_scaled(x / y[:, None], np.ones(len(rows)))
+    for name, value in zip(names, values, strict=True):
+        coef[name] = float(value)
     rel = x @ np.array([coef[n] for n in names]) / y - 1.0
     return coef, float(np.sum(rel**2))
 

@@ -20,10 +20,10 @@ from service.estimates import estimate, expected_steps
 from tests.service.harness import REPO
 
 TRUE = CostModel(exponent=1.3, coefficients={
-    "2": {"run": 0.4, "particle": 2e-5, "step": 3e-3, "particle_step": 2e-6, "amg": 1e-6,
-          "flow": 1e-7, "flow_amg": 2e-6, "effect:viscosity": 3e-7},
-    "3": {"run": 1.5, "particle": 6e-5, "step": 8e-3, "particle_step": 9e-6, "amg": 3e-6,
-          "flow": 4e-7, "flow_amg": 5e-6, "effect:viscosity": 1e-6},
+    "2": {"run": 0.4, "particle": 2e-5, "amg_setup": 3e-4, "step": 3e-3, "particle_step": 2e-6,
+          "amg": 1e-6, "flow": 1e-7, "flow_amg": 2e-6, "effect:viscosity": 3e-7},
+    "3": {"run": 1.5, "particle": 6e-5, "amg_setup": 5e-4, "step": 8e-3, "particle_step": 9e-6,
+          "amg": 3e-6, "flow": 4e-7, "flow_amg": 5e-6, "effect:viscosity": 1e-6},
 })
 
 
