@@ -27,20 +27,11 @@ import sys
 import time
 from pathlib import Path
 
+# The same still block and phase names as the performance benchmark (run as a script, so its
+# folder is on sys.path).
+from performance import PHASES, block_scene
+
 ROOT = Path(__file__).resolve().parent.parent
-PHASES = ("neighbours", "sums", "viscosity", "ppe_assembly", "ppe_solve", "shifting", "update")
-
-
-def block_scene(n_fluid: float, dx: float = 0.02) -> dict:
-    a = max(4, round((2.0 * n_fluid) ** (1.0 / 3.0)))
-    lx, lz = a * dx, (a // 2) * dx
-    return {
-        "version": 1, "name": f"still-block-{a}", "dimensions": 3,
-        "domain": {"min": [0, 0, 0], "max": [lx, lx, lz + 4 * dx]},
-        "fluid": {"boxes": [{"min": [0, 0, 0], "max": [lx, lx, lz]}]},
-        "dx": dx, "duration": 1, "time_step": {"cfl": 0.25, "max": 0.005}, "alpha": 0.0,
-        "outputs": {"frames": [], "images": False},
-    }
 
 
 def _sim(scene_dict: dict):  # noqa: ANN202
