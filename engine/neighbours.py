@@ -104,44 +104,78 @@ def offset_cell(center, off, shape, rings):
     return lin
 
 
+@nb.njit(cache=True, inline="always")
+def x_run(cell, row, shape, cell_start):
+    """Range in cell order of the row-th run of (up to) 3 x-adjacent cells around `cell`: the
+    3^d block is 3^(d-1) such runs, each contiguous because x is the fastest axis, so a run is
+    one loop instead of three. Rows go y fastest, the order of the full block; (0, 0) where the
+    run is outside the grid."""
+    sx = shape[0]
+    cx = cell % sx
+    rest = cell // sx
+    lin = 0
+    stride = sx
+    for a in range(1, shape.size):
+        c = rest % shape[a] + row % 3 - 1
+        rest //= shape[a]
+        row //= 3
+        if c < 0 or c >= shape[a]:
+            return 0, 0
+        lin += c * stride
+        stride *= shape[a]
+    return cell_start[lin + max(cx - 1, 0)], cell_start[lin + min(cx + 1, sx - 1) + 1]
+
+
 @nb.njit(cache=True, parallel=True)
-def _count(pos, cells, cell_start, order, shape, radius2):
+def _coords(pos, order):
+    """(3, n) coordinates in cell order, z = 0 in 2-D: the candidate loops then read three
+    contiguous streams and need no loop over the dimension (adding 0.0 leaves r^2 unchanged)."""
     n, dim = pos.shape
+    out = np.zeros((3, n))
+    for k in nb.prange(n):
+        for a in range(dim):
+            out[a, k] = pos[order[k], a]
+    return out
+
+
+@nb.njit(cache=True, parallel=True)
+def _count(pos, xyz, cells, cell_start, shape, radius2):
+    n, dim = pos.shape
+    x, y, z = xyz[0], xyz[1], xyz[2]
     counts = np.zeros(n, dtype=np.int64)
     for i in nb.prange(n):
+        xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2] if dim == 3 else 0.0
         cnt = 0
-        for off in range(3**dim):
-            lin = offset_cell(cells[i], off, shape, 1)
-            if lin < 0:
-                continue
-            for k in range(cell_start[lin], cell_start[lin + 1]):
-                j = order[k]
-                r2 = dist2(pos, i, j)
-                if r2 < radius2:
+        for row in range(3 ** (dim - 1)):
+            lo, hi = x_run(cells[i], row, shape, cell_start)
+            for k in range(lo, hi):
+                dx, dy, dz = xi - x[k], yi - y[k], zi - z[k]
+                if dx * dx + dy * dy + dz * dz < radius2:
                     cnt += 1
         counts[i] = cnt
     return counts
 
 
 @nb.njit(cache=True, parallel=True)
-def _fill(pos, cells, cell_start, order, shape, radius2, indptr, h, mass, is_wall):
+def _fill(pos, xyz, cells, cell_start, order, shape, radius2, indptr, h, mass, is_wall):
     n, dim = pos.shape
+    x, y, z = xyz[0], xyz[1], xyz[2]
     nbr = np.empty(indptr[n], dtype=np.int32)
     fij = np.empty(indptr[n], dtype=np.float64)
     rho = np.empty(n, dtype=np.float64)
     rho_wall = np.empty(n, dtype=np.float64)
     for i in nb.prange(n):
+        xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2] if dim == 3 else 0.0
         w = indptr[i]
         dens = 0.0
         dens_wall = 0.0
-        for off in range(3**dim):
-            lin = offset_cell(cells[i], off, shape, 1)
-            if lin < 0:
-                continue
-            for k in range(cell_start[lin], cell_start[lin + 1]):
-                j = order[k]
-                r2 = dist2(pos, i, j)
+        for row in range(3 ** (dim - 1)):
+            lo, hi = x_run(cells[i], row, shape, cell_start)
+            for k in range(lo, hi):
+                dx, dy, dz = xi - x[k], yi - y[k], zi - z[k]
+                r2 = dx * dx + dy * dy + dz * dz
                 if r2 < radius2:
+                    j = order[k]
                     r = np.sqrt(r2)
                     nbr[w] = j
                     fij[w] = kernel_f(r, h, dim)
@@ -177,9 +211,10 @@ def find_neighbours(
     assert grid.size >= 3.0 * h * (1 - 1e-12), "cells must be at least the kernel support"
     cells = cell_index(pos, grid.origin, grid.size, grid.shape)
     cell_start, order = bin_particles(cells, grid.n_cells)
-    counts = _count(pos, cells, cell_start, order, grid.shape, radius2)
+    xyz = _coords(pos, order)
+    counts = _count(pos, xyz, cells, cell_start, grid.shape, radius2)
     indptr = np.zeros(pos.shape[0] + 1, dtype=np.int64)
     np.cumsum(counts, out=indptr[1:])
-    nbr, fij, rho, rho_wall = _fill(pos, cells, cell_start, order, grid.shape, radius2, indptr,
-                                    h, mass, is_wall)
+    nbr, fij, rho, rho_wall = _fill(pos, xyz, cells, cell_start, order, grid.shape, radius2,
+                                    indptr, h, mass, is_wall)
     return Neighbours(indptr=indptr, nbr=nbr, fij=fij, rho=rho, rho_wall=rho_wall, cells=cells)
