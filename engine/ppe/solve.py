@@ -1,10 +1,10 @@
 """Solvers for the PPE system A p = b (A symmetric positive definite).
 
-- "amg": conjugate gradients preconditioned by a pyamg smoothed-aggregation V-cycle. The
-  hierarchy is expensive to build, so it is kept across steps and rebuilt only when the
-  particle ordering changes (`invalidate`) or when it no longer converges within twice the
-  iterations it needed right after its setup (the matrix has drifted from the one it was
-  built on).
+- "amg": conjugate gradients preconditioned by a pyamg smoothed-aggregation V-cycle (Chebyshev
+  smoothing, see `_build`). The hierarchy is expensive to build, so it is kept across steps and
+  rebuilt only when the particle ordering changes (`invalidate`) or when it no longer converges
+  within twice the iterations it needed right after its setup (the matrix has drifted from the
+  one it was built on).
 - "cg": conjugate gradients with a Jacobi (diagonal) preconditioner: no setup cost, more
   iterations; wins on small systems.
 - "auto": "cg" below `AUTO_AMG_THRESHOLD` unknowns, else "amg" (chosen by measurement, see
@@ -23,6 +23,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 AUTO_AMG_THRESHOLD = 5_000
+SMOOTHER = ("chebyshev", {"degree": 1})
 
 
 @dataclass(frozen=True)
@@ -89,8 +90,12 @@ class PressureSolver:
 
     def _build(self, matrix: sp.csr_matrix) -> None:
         ordered = matrix.sorted_indices()  # assemble() has dropped the zeros already
+        # A degree-1 Chebyshev (one matvec) instead of pyamg's symmetric Gauss-Seidel (four
+        # sweeps of ~2.5 matvecs each) and a coarse grid solved directly at the ~700 rows of
+        # the second level: more iterations, much cheaper ones (docs/performance.md).
         self._hierarchy = pyamg.smoothed_aggregation_solver(
-            ordered, symmetry="symmetric", max_coarse=500
+            ordered, symmetry="symmetric", max_coarse=1000, presmoother=SMOOTHER,
+            postsmoother=SMOOTHER,
         )
 
     def _cg(self, matrix, rhs, x0, preconditioner, maxiter) -> tuple[np.ndarray, int, bool]:
