@@ -41,10 +41,11 @@ def surface_pressure(pos, is_fluid, free, indptr, nbr, fij, rho_g, dx, wet):
         for k in range(indptr[i], indptr[i + 1]):
             j = nbr[k]
             # Wet walls stand in for fluid (their mirror image), dry walls for air.
-            if not is_fluid[j] and not wet[j]:
+            weight = 1.0 if is_fluid[j] else wet[j]
+            if weight == 0.0:
                 continue
             for a in range(dim):
-                s[a] += fij[k] * (pos[i, a] - pos[j, a])
+                s[a] += weight * fij[k] * (pos[i, a] - pos[j, a])
         norm = 0.0
         for a in range(dim):
             norm += s[a] * s[a]

@@ -139,19 +139,21 @@ def pressure_acceleration(pos, p, p_last, indptr, nbr, fij, volume, is_fluid, rh
             j = nbr[k]
             if j == i:
                 continue
+            vol = volume
             if is_fluid[j]:
                 pj = p[j]
-            elif wet[j]:
+            elif wet[j] > 0.0:
                 pj = p[i] + mirror_jump(pos, rho_g, i, j)
+                vol = volume * wet[j]  # a partly wet wall counts in part
             else:
                 continue  # a dry wall counts as air
             f = fij[k]
-            s = volume * (base + pj) * f / rho0
+            s = vol * (base + pj) * f / rho0
             for a in range(dim):
                 ra = pos[i, a] - pos[j, a]
                 b[a] -= s * ra
                 for c in range(dim):
-                    m[a, c] -= volume * f * ra * (pos[i, c] - pos[j, c])
+                    m[a, c] -= vol * f * ra * (pos[i, c] - pos[j, c])
         _solve_small(m, b, out, i)
     return out
 

@@ -124,9 +124,12 @@ class Simulation:
         self.mass = self.rho0 * self.volume
         self.eta2 = 0.01 * self.h * self.h
         self.wet_reach = sc.support - 0.95 * sc.dx
+        self.wet_ramp = sc.dx  # walls this high above the water near them are dry (walls.py)
         self.rho_lattice = lattice_density(self.dim, sc.dx, self.h, self.rho0)
         self.gravity = np.asarray(sc.gravity_vector, dtype=np.float64)
         self.rho_g = self.rho0 * self.gravity
+        g_norm = float(np.linalg.norm(self.gravity))
+        self.down = self.gravity / g_norm if g_norm > 0.0 else np.zeros(self.dim)
         self.u_release = U_RELEASE * np.sqrt(np.linalg.norm(self.gravity) * self.h)
         self.beta = sc.free_surface.beta
         margin = (sc.wall_layers + 1) * sc.dx
@@ -224,7 +227,8 @@ class Simulation:
         _, tic = self._run_hooks("predict", ctx, phases, tic)
         ustar = ctx.ustar
 
-        wet = walls.wet_walls(pos, is_fluid, nbrs.indptr, nbrs.nbr, self.wet_reach)
+        wet = walls.wet_walls(pos, is_fluid, nbrs.indptr, nbrs.nbr, self.wet_reach, self.down,
+                              self.wet_ramp)
         div_wall = walls.wall_divergence(pos, vel, is_fluid, wet, nbrs.indptr, nbrs.nbr, nbrs.fij,
                                          self.volume, self.u_release)
         div = divergence(pos, ustar, nbrs.indptr, nbrs.nbr, nbrs.fij, self.volume, is_fluid,

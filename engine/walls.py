@@ -10,6 +10,35 @@ Dry walls count as air and are left out of fluid particles' sums: a wall particl
 fluid within `wet_reach` (support - 0.95 dx, so that every layer under fluid in contact is
 wet). Counted, a wall under a cavity pushed the fluid above it further up (the dam-break
 surge lifted off the floor). The same walls count in the divergence, the PPE and the gradient.
+
+Walls above the water are air too, in part: a wall particle's weight in every sum is
+    phi_w = 1 - h_w / dx, clipped to [0, 1],
+h_w its least height above the fluid particles in its support (engine.walls.wet_walls): the
+fraction of its cell (height dx) below the top of the water next to it (the top of a fluid
+particle's cell is dx / 2 above it). A wall beside or below water has phi = 1, one a spacing
+or more above all the water near it phi = 0 (it was wet up to support - 0.95 dx from the water
+before), and phi moves continuously as the water rises and falls along a wall. Why (measured
+on the 2-D still tank, 20 x 20, dx = 5 mm, dt <= 2 ms, alpha = 0, that blew up at 4.4 s):
+wet, the side walls above the surface stood in for fluid beside and above the surface
+particles of the top corners (their mirror pressure the hydrostatic one continued above the
+surface, negative; their mirrored velocity in the divergence of the rows below), so the
+corner's support was truncated for the fluid and not for the wall. The corner surface
+particle's pressure acceleration was (-0.05, +0.05) m/s^2 off at t = 0 and swung between
+-0.05 and +0.04 m/s^2 in x, the free-surface stop (below) let only the swings away from the
+wall through, so the particle walked off the wall (0.5 dx -> 0.83 dx at 1 s, 1.05 dx at 2 s),
+the particle under it lost density (0.029 at 1 s), the surface count fell from 20 to 18 and
+the tank blew up. With phi the lattice at rest is a discrete equilibrium: over 5 s the largest
+speed is 2.4e-7 m/s, bottom pressure exact to 4e-9, surface to 4e-7 dx (h = 1.2 dx, which blew
+up at 2.9 s: 4e-6 m/s). Still water over the Monai crop holds 2 s (0.009 m/s; was 0.28 m/s).
+Tried: (1) leaving only those walls out of the free-surface normal (blew up at 1.6 s); (2) the
+least height over the fluid within the reach only, not the support: an inflow buffer
+particle at the edge of the reach beside water that had settled 0.008 dx got phi = 0.992, and
+the stream into the levee of tests/stability blew up (5.8 m/s at step 341; 2.2 m/s with the
+support); (3) heights from free-surface particles only (walls in reach of interior water
+fully wet): the tank at h = 1.2 dx blew up at 4.7 s. The 1:10 tilted run-up of
+tests/stability now fails its energy bound (see there): a thin sheet returning to the back
+wall, as chaotic as before (on lattices jittered by 0.01 dx it failed 5 of 6 seeds before and
+after).
 (A further test per pair, leaving out walls whose mirrored pressure would be negative, i.e.
 above the water, made the 2-D dam break blow up within 50 steps at the back wall, where a
 particle with suction then saw no wall beside it: not used.)
@@ -62,10 +91,10 @@ def wall_divergence(pos, vel, is_fluid, wet, indptr, nbr, fij, volume, u_release
         s = np.zeros(dim)
         for k in range(indptr[i], indptr[i + 1]):
             j = nbr[k]
-            if is_fluid[j] or not wet[j]:
+            if is_fluid[j] or wet[j] == 0.0:
                 continue
             for a in range(dim):
-                g = volume * fij[k] * (pos[i, a] - pos[j, a])
+                g = volume * wet[j] * fij[k] * (pos[i, a] - pos[j, a])
                 s[a] += g
                 towards += (vel[i, a] - vel[j, a]) * g
         for a in range(dim):
@@ -76,22 +105,31 @@ def wall_divergence(pos, vel, is_fluid, wet, indptr, nbr, fij, volume, u_release
 
 
 @nb.njit(cache=True, parallel=True)
-def wet_walls(pos, is_fluid, indptr, nbr, reach):
-    """Wall particles with a fluid particle closer than `reach`."""
+def wet_walls(pos, is_fluid, indptr, nbr, reach, down, ramp):
+    """How wet each wall particle is, in [0, 1] (its weight in the fluid's sums): 0 with no
+    fluid particle closer than `reach`; otherwise 1 - h / ramp clipped to [0, 1], h the
+    least height of the wall particle above the fluid particles in its support (down: the
+    unit vector of gravity, zero without it), so a wall beside or below water is wet and one
+    a spacing above all the water near it is air (see the module docstring)."""
     n, dim = pos.shape
-    out = np.zeros(n, dtype=np.bool_)
+    out = np.zeros(n)
     reach2 = reach * reach
     for w in nb.prange(n):
         if is_fluid[w]:
             continue
+        near = False
+        least = np.inf
         for k in range(indptr[w], indptr[w + 1]):
             j = nbr[k]
             if not is_fluid[j]:
                 continue
-            r2 = dist2(pos, w, j)
-            if r2 < reach2:
-                out[w] = True
-                break
+            near = near or dist2(pos, w, j) < reach2
+            height = 0.0  # of the wall particle above fluid particle j
+            for a in range(dim):
+                height += down[a] * (pos[j, a] - pos[w, a])
+            least = min(least, height)
+        if near:
+            out[w] = min(1.0, max(0.0, 1.0 - least / ramp))
     return out
 
 
@@ -103,12 +141,15 @@ def stop_free_particles(vel, wall_vel, pos, free, is_fluid, indptr, nbr, fij):
     Free-surface particles are Dirichlet rows of the PPE, so the wall term of the divergence
     that stops other fluid at a wall does not reach them: the thin tip of a dam-break surge
     was driven into the floor. The wall normal is minus the direction of sum_w grad W_iw.
-    Measured trade-off (not solved): stopping every approach, as here, keeps still water over
-    the Monai terrain still for 1 s (the terrain test), but the free-surface particles beside
-    the side walls of the 2-D still tank start to slide after about 2 s and that tank blows
-    up before 5 s; letting slow approaches through at the lattice distance makes the tank
-    last 5 s (spurious speed 1.3 % of sqrt(gH)) but lets the Monai water reach 0.14 m/s and
-    sink 0.07 dx into the ground within 1 s."""
+    Stopping every approach at any distance is a one-way valve for a particle that swings
+    beside a wall: that is how the top-corner particles of the 2-D still tank walked off the
+    side walls while the walls above the water were wet (module docstring); with those walls
+    dry they do not swing. Measured before that: a speed threshold (approaches below
+    0.03 sqrt(g h) let through) let the water over the Monai terrain reach 0.14 m/s and sink
+    0.07 dx into the ground within 1 s; limiting the approach to (d - dx) / dt, d the distance
+    to the nearest wall particle (no stop away from contact), left the tank blowing up at
+    4.0 s, and with a sharp version of the dry-above rule put a particle through the back wall
+    of the a/dx = 20 dam break at step 214. Not used."""
     n, dim = pos.shape
     for i in nb.prange(n):
         if not free[i]:

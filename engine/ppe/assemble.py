@@ -50,8 +50,9 @@ def _system(pos, indptr, nbr, fij, role, source, p_fixed, rho_g, wet, volume, et
             r2 = dist2(pos, i, j)
             c = laplacian_weight(fij[k], r2, volume, eta2)
             if role[j] == WALL:
-                if not wet[j]:
+                if wet[j] == 0.0:
                     continue  # a dry wall counts as air
+                c *= wet[j]  # a partly wet one in part (engine.walls.wet_walls)
                 extra += c * mirror_jump(pos, rho_g, i, j)
             for a in range(dim):
                 moment[a] += c * (pos[j, a] - pos[i, a])

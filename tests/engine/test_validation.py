@@ -1,8 +1,8 @@
 """Validation against still water and the Martin & Moyce dam break.
 
-Known shortfall (docs/engine.md): the still tanks meet these bounds for the 1 s runs here,
-not for the 5 s asked for (the 2-D tank's surface starts to slide after about 2 s); the dam
-break at a/dx = 40 is not stable with h = dx. The tests assert what holds.
+Known shortfall (docs/engine.md): the 3-D tank meets these bounds for the 1 s run here, not
+over 2 s; the dam break at a/dx = 40 is not stable with h = dx. The 2-D tank holds them for
+the 5 s asked for. The tests assert what holds.
 """
 
 import math
@@ -26,6 +26,19 @@ def test_still_tank_stays_still(dim: int, cells: int, depth_cells: int, dx: floa
     assert m["spurious_speed_ratio"] < 0.01  # spurious speed under 1 % of sqrt(g H)
     assert m["density_error_max"] < 0.03
     assert m["drift_last_half_dx"] < 0.05  # no drift of the surface over the last half
+
+
+def test_still_tank_2d_stays_still_for_5_s() -> None:
+    # The issue's acceptance run. It blew up at 4.4 s while the side walls above the water
+    # counted as wet (engine.walls); measured since: bottom pressure 4e-9, surface 4e-7 dx,
+    # speed 2.4e-7 sqrt(g H), density error 2e-7, drift 2e-8 dx.
+    m = still_tank.measure(still_tank.scene(2, cells=20, depth_cells=20, dx=0.005,
+                                            duration=5.0, dt_max=0.002))
+    assert m["bottom_pressure_error"] < 0.01
+    assert m["surface_displacement_dx"] < 0.1
+    assert m["spurious_speed_ratio"] < 0.01
+    assert m["density_error_max"] < 0.03
+    assert m["drift_last_half_dx"] < 0.05
 
 
 def run_dam_break(width_over_dx: int) -> tuple[np.ndarray, np.ndarray, int]:

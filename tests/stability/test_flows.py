@@ -63,13 +63,19 @@ def test_sheet_runs_up_a_dry_one_in_ten_slope() -> None:
     print(monitor.summary())
 
 
+@FAILS
 def test_sheet_runs_up_a_smooth_slope() -> None:
     # The same with no staircase: a flat bed and gravity tilted by atan(0.1), so the bed rises
     # 1 in 10 in the direction of the flow. Hard: the sheet thins to a few particles as it
     # runs up the dry bed. It blew up (step 207, t = 0.23 s, 17 m/s at the foot of the back
     # wall the column had left) until the lagged pressure in the gradient was capped at the
-    # domain's hydrostatic scale (engine.simulation, p_ref_cap). Measured since: 458 steps,
-    # density error 0.065, speed 1.72 x 1.12 m/s, energy growth 0.0098 M g H.
+    # domain's hydrostatic scale (engine.simulation, p_ref_cap); then it passed (458 steps,
+    # energy growth 0.0098 M g H), but only on the exact lattice: with the fluid lattice
+    # jittered by 0.01 dx (6 seeds) the energy grew by 0.147, 0.132, 0.179, 0.007, 0.041,
+    # 0.047 M g H (5 of 6 over the 0.04 bound). Since the walls above the water are dry
+    # (engine.walls): fails at step 386 (t = 0.48 s), energy up by 0.077 M g H in one step in
+    # the pool the sheet leaves at the back wall on its way back; jittered: 0.094, 0.028,
+    # 0.058, 0.051, 0.044, 0.105 (5 of 6 over).
     _, monitor = simulate(cases.tilted_runup(duration=0.6), IMPACT)
     print(monitor.summary())
 

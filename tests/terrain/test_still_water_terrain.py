@@ -1,7 +1,7 @@
 """Still water over the small demo terrain (Taro-like valley with the X levee) and over a crop of
 Monai Valley stays still: after the run no fluid particle is below the terrain, none got through
 the levee, the surface stays at the still-water level. A few thousand fluid particles; 2 s
-simulated over the demo, 1 s over Monai (5-35 s of wall time each with a warm Numba cache,
+simulated over each (5-35 s of wall time each with a warm Numba cache,
 depending on the machine's load; most of it the solver: marked slow).
 
 "Below the terrain" allows 5 % of dx: a lattice particle may start just above the STL surface
@@ -70,10 +70,11 @@ def test_still_water_over_monai(tmp_path: Path) -> None:
     # The shore and the valley only (a few thousand particles); box walls close the crop.
     data["domain"]["min"][:2] = [1.5, 0.8]
     data["domain"]["max"][:2] = [5.4, 2.6]
-    # 1 s, not the 2 s the issue asks for: at 2 s the water is no longer still (measured
-    # 0.28 m/s against the 0.12 m/s bound, a particle 0.22 dx below the ground).
-    data["duration"] = 1.0
-    data["outputs"] = {"frames": [0.0, 1.0], "images": False}
+    # 2 s, as the issue asks. Measured: 0.0086 m/s (bound 0.115), no particle below the
+    # ground, no rollback; before the walls above the water were dry (engine.walls) it held
+    # only 1 s (at 2 s 0.28 m/s, a particle 0.22 dx below the ground).
+    data["duration"] = 2.0
+    data["outputs"] = {"frames": [0.0, 2.0], "images": False}
     scene = load_scene(data)
     model = build_terrain_model(scene)
     result = engine.run(scene, tmp_path / "out")
