@@ -30,6 +30,8 @@ the particle under it lost density (0.029 at 1 s), the surface count fell from 2
 the tank blew up. With phi the lattice at rest is a discrete equilibrium: over 5 s the largest
 speed is 2.4e-7 m/s, bottom pressure exact to 4e-9, surface to 4e-7 dx (h = 1.2 dx, which blew
 up at 2.9 s: 4e-6 m/s). Still water over the Monai crop holds 2 s (0.009 m/s; was 0.28 m/s).
+It is the exact lattice that is still: jittered by 0.01 dx the tank still blows up at 3.0 s
+(3.1 s before; docs/engine.md, Not done).
 Tried: (1) leaving only those walls out of the free-surface normal (blew up at 1.6 s); (2) the
 least height over the fluid within the reach only, not the support: an inflow buffer
 particle at the edge of the reach beside water that had settled 0.008 dx got phi = 0.992, and
