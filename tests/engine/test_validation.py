@@ -1,8 +1,9 @@
 """Validation against still water and the Martin & Moyce dam break.
 
-Known shortfall (docs/engine.md): the 3-D tank meets these bounds for the 1 s run here, not
-over 2 s; the dam break at a/dx = 40 is not stable with h = dx. The 2-D tank holds them for
-the 5 s asked for. The tests assert what holds.
+Both still tanks hold the acceptance bounds for the 5 s asked for (from the exact lattice: a
+tank jittered by 0.01 dx still blows up at about 3 s, docs/engine.md). Known shortfall: the
+dam break at a/dx = 40 runs (h = 1.2 dx) but its error is above a/dx = 20's. The tests assert
+what holds.
 """
 
 import math
@@ -18,27 +19,20 @@ from engine.validation import dam_break, still_tank
 @pytest.mark.parametrize(
     ("dim", "cells", "depth_cells", "dx"), [(2, 20, 20, 0.005), (3, 8, 10, 0.01)]
 )
-def test_still_tank_stays_still(dim: int, cells: int, depth_cells: int, dx: float) -> None:
+def test_still_tank_stays_still_for_5_s(dim: int, cells: int, depth_cells: int,
+                                         dx: float) -> None:
+    # The issue's acceptance run. Both tanks blew up or drifted (2-D at 4.4 s; 3-D: spurious
+    # speed 4 % of sqrt(g H) by 2 s) while the side walls above the water counted as wet
+    # (engine.walls). Measured since: 2-D bottom pressure 4e-9, surface 4e-7 dx, speed
+    # 2.4e-7 sqrt(g H), density error 2e-7, drift 2e-8 dx; 3-D bottom pressure 6e-5, surface
+    # 6.5e-4 dx, speed 1.3e-4 sqrt(g H), density error 4e-5, drift 3.7e-4 dx (62 s of wall).
     m = still_tank.measure(still_tank.scene(dim, cells=cells, depth_cells=depth_cells, dx=dx,
-                                            duration=1.0, dt_max=0.002))
+                                            duration=5.0, dt_max=0.002))
     assert m["bottom_pressure_error"] < 0.01  # bottom pressure within 1 % of rho g H
     assert m["surface_displacement_dx"] < 0.1  # the surface within 0.1 dx of its start
     assert m["spurious_speed_ratio"] < 0.01  # spurious speed under 1 % of sqrt(g H)
     assert m["density_error_max"] < 0.03
     assert m["drift_last_half_dx"] < 0.05  # no drift of the surface over the last half
-
-
-def test_still_tank_2d_stays_still_for_5_s() -> None:
-    # The issue's acceptance run. It blew up at 4.4 s while the side walls above the water
-    # counted as wet (engine.walls); measured since: bottom pressure 4e-9, surface 4e-7 dx,
-    # speed 2.4e-7 sqrt(g H), density error 2e-7, drift 2e-8 dx.
-    m = still_tank.measure(still_tank.scene(2, cells=20, depth_cells=20, dx=0.005,
-                                            duration=5.0, dt_max=0.002))
-    assert m["bottom_pressure_error"] < 0.01
-    assert m["surface_displacement_dx"] < 0.1
-    assert m["spurious_speed_ratio"] < 0.01
-    assert m["density_error_max"] < 0.03
-    assert m["drift_last_half_dx"] < 0.05
 
 
 def run_dam_break(width_over_dx: int) -> tuple[np.ndarray, np.ndarray, int]:
