@@ -13,6 +13,11 @@ from pathlib import Path
 # An OpenMP runtime left to busy-wait made 2-thread runs ~25x slower on shared vCPUs; must be
 # set before Numba's threading layer starts (see docs/performance.md).
 os.environ.setdefault("OMP_WAIT_POLICY", "passive")
+# OpenBLAS's own thread pool (numpy's vector operations in the PPE's CG) next to Numba's made
+# every BLAS call wait for a vCPU: with one BLAS thread the PPE solve took 0.15 s instead of
+# 0.49 s a step (1e5 block) and 0.80 s instead of 2.10 s (3-D dam break), docs/performance.md.
+# Effective when the engine is imported before numpy (the CLI, the worker's job process).
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 
 def _numba_cache_dir() -> str:
