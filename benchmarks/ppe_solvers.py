@@ -142,10 +142,11 @@ def measure(cap: dict, reps: int) -> dict:
     reused_m = amg._hierarchy.aspreconditioner(cycle="V")
     levels = len(amg._hierarchy.levels)
     complexity = float(amg._hierarchy.operator_complexity())
-    t_reused, (x_r, it_r) = _timed(lambda: amg._cg(a, b, x0, reused_m), reps)
+    t_reused, (x_r, it_r, _) = _timed(lambda: amg._cg(a, b, x0, reused_m, MAXITER), reps)
     amg._build(a)
     fresh_m = amg._hierarchy.aspreconditioner(cycle="V")
-    t_fresh_solve, (x_f, it_f) = _timed(lambda: amg._cg(a, b, x0, fresh_m), reps)
+    t_fresh_solve, (x_f, it_f, _) = _timed(lambda: amg._cg(a, b, x0, fresh_m, MAXITER),
+                                           reps)
     matvec_t, _ = _timed(lambda: a @ b, 5)
     return {
         "rows": n, "unknowns": unknowns, "nnz": int(a.nnz), "nnz_per_row": a.nnz / n,
