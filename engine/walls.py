@@ -65,6 +65,10 @@ import numpy as np
 
 from engine.neighbours import dist2
 
+# Share of |sum_w grad W| above which an axis counts as having a wall face across it
+# (stop_free_particles).
+AXIS_SHARE = 0.5
+
 
 @nb.njit(cache=True, inline="always")
 def mirror_jump(pos, rho_g, i, w):
@@ -151,7 +155,21 @@ def stop_free_particles(vel, wall_vel, pos, free, is_fluid, indptr, nbr, fij):
     0.07 dx into the ground within 1 s; limiting the approach to (d - dx) / dt, d the distance
     to the nearest wall particle (no stop away from contact), left the tank blowing up at
     4.0 s, and with a sharp version of the dry-above rule put a particle through the back wall
-    of the a/dx = 20 dam break at step 214. Not used."""
+    of the a/dx = 20 dam break at step 214. Not used.
+
+    After the stop along the summed normal, the same is done axis by axis (walls are
+    lattice voxels, their faces normal to an axis): along each axis whose share of the
+    summed gradient is at least AXIS_SHARE, the velocity relative to the walls is removed if
+    it points into them. In an edge the summed normal is diagonal: a surge-tip particle in
+    the floor/side-wall edge of the 3-D Martin & Moyce slab (a/dx = 10, 5 dx wide) that was
+    leaving the side wall hid that it ran into the floor, went through it at t = 0.141 s and
+    the run failed after 6 rollbacks; with the axis stop it runs (RMS of the front 0.103, no
+    rollback), and the 3-D SPHERIC-tank dam break at dx = 0.06 m runs to the far-wall impact
+    at t = 0.855 s instead of crossing a side wall at 0.58 s (no watchdog). The axis stop
+    alone (share 0.3, without the summed-normal stop first) made a jet up the levee of
+    tests/stability's stream-into-a-levee reach 5.2 m/s inside that test's 0.45 s.
+    On the 28 long 2-D cases of benchmarks/stability_long.py: 14 hold (15 before), 9 within
+    the suite's bounds (9)."""
     n, dim = pos.shape
     for i in nb.prange(n):
         if not free[i]:
@@ -176,3 +194,14 @@ def stop_free_particles(vel, wall_vel, pos, free, is_fluid, indptr, nbr, fij):
         if un < 0.0:
             for a in range(dim):
                 vel[i, a] += un * s[a] / norm
+        for a in range(dim):  # then axis by axis (docstring): an edge's two faces apart
+            if abs(s[a]) < AXIS_SHARE * norm:
+                continue
+            rel = 0.0
+            for k in range(indptr[i], indptr[i + 1]):
+                j = nbr[k]
+                if not is_fluid[j]:
+                    rel += fij[k] * (pos[i, a] - pos[j, a]) * (vel[i, a] - wall_vel[j, a])
+            u_rel = rel / s[a]  # the velocity along a relative to the walls, weighted
+            if u_rel * s[a] > 0.0:  # s_a points into the walls
+                vel[i, a] -= u_rel
