@@ -128,9 +128,9 @@ class Simulation:
         self.rho_lattice = lattice_density(self.dim, sc.dx, self.h, self.rho0)
         self.gravity = np.asarray(sc.gravity_vector, dtype=np.float64)
         self.rho_g = self.rho0 * self.gravity
-        g_norm = float(np.linalg.norm(self.gravity))
-        self.down = self.gravity / g_norm if g_norm > 0.0 else np.zeros(self.dim)
-        self.u_release = U_RELEASE * np.sqrt(np.linalg.norm(self.gravity) * self.h)
+        self.body_accel = float(np.linalg.norm(self.gravity))
+        self.down = self.gravity / self.body_accel if self.body_accel > 0.0 else np.zeros(self.dim)
+        self.u_release = U_RELEASE * np.sqrt(self.body_accel * self.h)
         self.beta = sc.free_surface.beta
         margin = (sc.wall_layers + 1) * sc.dx
         self.lo = np.asarray(sc.domain.min, dtype=np.float64)
@@ -145,7 +145,6 @@ class Simulation:
                                    for a in range(self.dim)])
         self.grid = CellGrid.covering(self.lo - margin, self.hi + margin, sc.support)
         self.solver = PressureSolver(sc.solver.method, sc.solver.rtol, sc.solver.maxiter)
-        self.body_accel = float(np.linalg.norm(self.gravity))
         # rho0 |g| times the domain height: no still water reaches it
         self.p_ref_cap = self.rho0 * self.body_accel * float(self.hi[-1] - self.lo[-1])
         self.dt_scale = 1.0  # lowered by the watchdog after a blow-up

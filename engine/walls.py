@@ -168,14 +168,15 @@ def stop_free_particles(vel, wall_vel, pos, free, is_fluid, indptr, nbr, fij):
     at t = 0.855 s instead of crossing a side wall at 0.58 s (no watchdog). The axis stop
     alone (share 0.3, without the summed-normal stop first) made a jet up the levee of
     tests/stability's stream-into-a-levee reach 5.2 m/s inside that test's 0.45 s.
-    On the 28 long 2-D cases of benchmarks/stability_long.py: 14 hold (15 before), 9 within
-    the suite's bounds (9)."""
+    On the 28 long 2-D cases of benchmarks/stability_long.py: 15 hold (15 before), 9 within
+    the suite's bounds (9); which of the violent ones hold changes even with the order of
+    the sums (14 hold with the relative velocity summed pair by pair)."""
     n, dim = pos.shape
     for i in nb.prange(n):
         if not free[i]:
             continue
         s = np.zeros(dim)
-        un = 0.0  # relative velocity along the normal n = -s / |s| (times |s|)
+        sw = np.zeros(dim)  # sum_w g_a u_w,a: the walls' velocity, weighted like s
         for k in range(indptr[i], indptr[i + 1]):
             j = nbr[k]
             if is_fluid[j]:
@@ -183,7 +184,10 @@ def stop_free_particles(vel, wall_vel, pos, free, is_fluid, indptr, nbr, fij):
             for a in range(dim):
                 g = fij[k] * (pos[i, a] - pos[j, a])
                 s[a] += g
-                un -= (vel[i, a] - wall_vel[j, a]) * g
+                sw[a] += g * wall_vel[j, a]
+        un = 0.0  # relative velocity along the normal n = -s / |s| (times |s|)
+        for a in range(dim):
+            un -= vel[i, a] * s[a] - sw[a]
         norm = 0.0
         for a in range(dim):
             norm += s[a] * s[a]
@@ -197,11 +201,6 @@ def stop_free_particles(vel, wall_vel, pos, free, is_fluid, indptr, nbr, fij):
         for a in range(dim):  # then axis by axis (docstring): an edge's two faces apart
             if abs(s[a]) < AXIS_SHARE * norm:
                 continue
-            rel = 0.0
-            for k in range(indptr[i], indptr[i + 1]):
-                j = nbr[k]
-                if not is_fluid[j]:
-                    rel += fij[k] * (pos[i, a] - pos[j, a]) * (vel[i, a] - wall_vel[j, a])
-            u_rel = rel / s[a]  # the velocity along a relative to the walls, weighted
+            u_rel = vel[i, a] - sw[a] / s[a]  # along a, relative to the walls, weighted
             if u_rel * s[a] > 0.0:  # s_a points into the walls
                 vel[i, a] -= u_rel
