@@ -32,19 +32,23 @@ sys.path.append(str(ROOT))  # after PYTHONPATH, so another checkout can be measu
 
 import engine  # noqa: E402
 from benchmarks.performance import DAM, TINY, dam_scene  # noqa: E402
+from engine.particles import tank_faces  # noqa: E402
+from engine.scene import Scene  # noqa: E402
 from engine.validation.dam_break import front  # noqa: E402
 
 G = 9.81
 
 
-def frame_figures(h5: Path, dx: float, domain: list[float]) -> list[dict]:
+def frame_figures(h5: Path, scene: dict) -> list[dict]:
+    dx = scene["dx"]
+    lo, hi = tank_faces(Scene.model_validate(scene))
     rows = []
     with h5py.File(h5, "r") as f:
         for key in sorted(f["frames"], key=int):
             g = f["frames"][key]
             fluid = g["kind"][()] == 0
             pos, vel = g["position"][()][fluid], g["velocity"][()][fluid]
-            inside = np.all((pos >= 0.0) & (pos <= np.asarray(domain)), axis=1)
+            inside = np.all((pos >= lo) & (pos <= hi), axis=1)
             rows.append({"time": float(g.attrs["time"]), "n_fluid": int(fluid.sum()),
                          "finite": bool(np.isfinite(pos).all() and np.isfinite(vel).all()),
                          "n_outside": int((~inside).sum()),
@@ -77,7 +81,7 @@ def main(argv: list[str] | None = None) -> int:
     result = engine.run(scene, out, progress=progress)
     wall = time.perf_counter() - t0
     rep = result.report
-    frames = frame_figures(result.files["result.h5"], args.dx, DAM["domain"])
+    frames = frame_figures(result.files["result.h5"], scene)
     ritter = 2.0 * math.sqrt(G * height)
     moving = [f for f in frames if f["front_x"] < 0.95 * DAM["domain"][0]]
     front_speed = ((moving[-1]["front_x"] - moving[0]["front_x"])

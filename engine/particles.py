@@ -1,7 +1,8 @@
 """Initial particle model of a scene: fluid and wall particles on one lattice.
 
 The lattice is x = domain.min + (i + 1/2) dx on every axis. Wall particles fill
-`scene.wall_layers` layers outside every closed side of the domain box (so fluid next to a wall
+`scene.wall_layers` layers outside every closed side of the domain box (its faces rounded to
+the lattice, tank_faces) (so fluid next to a wall
 has full kernel support) and the inside of obstacle boxes; fluid fills the fluid boxes minus the
 obstacles. Terrain scenes add the terrain model's particles (engine.terrain).
 """
@@ -71,11 +72,21 @@ def _inside_any(points: np.ndarray, boxes: list[Box]) -> np.ndarray:
     return inside
 
 
+def tank_faces(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
+    """The faces of the tank the wall particles make: the domain box rounded to a whole number
+    of spacings from domain.min (at least one), as the lattice is. A domain 3.22 m long at
+    dx = 0.06 m has its end wall's face at 3.24 m, where fluid particles can rest at 3.21 m
+    and move beyond 3.22 m without touching the wall."""
+    lo = np.asarray(scene.domain.min, dtype=np.float64)
+    size = np.asarray(scene.domain.max, dtype=np.float64) - lo
+    return lo, lo + np.maximum(np.rint(size / scene.dx), 1) * scene.dx
+
+
 def _wall_shell(scene: Scene) -> np.ndarray:
     """Wall particles outside the closed sides of the domain box; beyond the inflow side, the
     continuation of the other sides' walls under and beside the inflow buffer."""
     d, dx, layers = scene.dimensions, scene.dx, scene.wall_layers
-    lo, hi = np.asarray(scene.domain.min), np.asarray(scene.domain.max)
+    lo, hi = tank_faces(scene)
     n = np.rint((hi - lo) / dx).astype(int)
     axes = [lo[a] + (np.arange(-layers, n[a] + layers) + 0.5) * dx for a in range(d)]
     grids = np.meshgrid(*axes, indexing="ij")

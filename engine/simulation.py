@@ -24,7 +24,7 @@ from engine.effects import Effect, StepContext, build_effects
 from engine.kernel import kernel
 from engine.neighbours import CellGrid, cell_index, find_neighbours
 from engine.operators import divergence, pressure_acceleration
-from engine.particles import FLUID, ParticleSet
+from engine.particles import FLUID, ParticleSet, tank_faces
 from engine.ppe.assemble import DIRICHLET, UNKNOWN, WALL, assemble
 from engine.ppe.solve import PressureSolver
 from engine.scene import Scene
@@ -133,8 +133,7 @@ class Simulation:
         self.u_release = U_RELEASE * np.sqrt(self.body_accel * self.h)
         self.beta = sc.free_surface.beta
         margin = (sc.wall_layers + 1) * sc.dx
-        self.lo = np.asarray(sc.domain.min, dtype=np.float64)
-        self.hi = np.asarray(sc.domain.max, dtype=np.float64)
+        self.lo, self.hi = tank_faces(sc)  # where the walls are
         # Fluid beyond a closed side has gone through a wall; beyond an open or inflow side
         # it is the effects' business (removed, or taken into the inflow buffer).
         inflow = sc.effects.inflow.side if sc.effects.inflow is not None else None

@@ -3,7 +3,7 @@
 import numpy as np
 
 from engine import load_scene
-from engine.particles import FLUID, build_particles, estimate_particle_count
+from engine.particles import FLUID, build_particles, estimate_particle_count, tank_faces
 
 from .conftest import tank
 
@@ -31,3 +31,17 @@ def test_obstacle_replaces_fluid_and_thin_obstacle_gets_a_layer() -> None:
     in_obstacle &= solid[:, 1] < 0.1  # the lid of the closed tank is walls too
     assert in_obstacle.sum() == 16  # one column of 16 particles for a 2 mm thin plate
     assert not np.any(np.isclose(fluid[:, 0], solid[in_obstacle][0, 0]))
+
+
+def test_the_tank_faces_are_the_domain_rounded_to_the_lattice() -> None:
+    # 3.22 m is 53.67 spacings of 0.06 m: the end wall's face is at 54 spacings, 3.24 m, half
+    # a spacing before its first layer of particles; the fluid lattice's last site is 3.21 m.
+    data = tank(2, width=3.22, depth=0.3, dx=0.06)
+    scene = load_scene(data)
+    lo, hi = tank_faces(scene)
+    np.testing.assert_allclose(hi, [3.24, 0.6])
+    ps = build_particles(scene)
+    walls = ps.position[ps.kind != FLUID]
+    beyond = walls[(walls[:, 0] > 3.0) & (walls[:, 1] > 0) & (walls[:, 1] < hi[1])]
+    assert np.isclose(beyond[:, 0].min(), 3.27)
+    assert np.isclose(ps.position[ps.kind == FLUID][:, 0].max(), 3.21)

@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from engine.particles import FLUID, build_particles
+from engine.particles import FLUID, build_particles, tank_faces
 from engine.scene import Scene, load_scene
 from engine.simulation import Simulation, State
 
@@ -102,9 +102,10 @@ class Monitor:
         self._last: tuple[np.ndarray, np.ndarray] | None = None  # fluid idents, energies
         closed = set(sc.domain.open_sides)
         d = sc.dimensions
-        self.lo = np.array([-np.inf if f"-{'xyz'[a]}" in closed else sc.domain.min[a]
+        faces_lo, faces_hi = tank_faces(sc)  # the walls' faces: the domain on the lattice
+        self.lo = np.array([-np.inf if f"-{'xyz'[a]}" in closed else faces_lo[a]
                             for a in range(d)])
-        self.hi = np.array([np.inf if f"+{'xyz'[a]}" in closed else sc.domain.max[a]
+        self.hi = np.array([np.inf if f"+{'xyz'[a]}" in closed else faces_hi[a]
                             for a in range(d)])
         self.boxes = [(np.asarray(b.min), np.asarray(b.max)) for b in sc.obstacles.boxes]
         self.worst = {"density_error": 0.0, "speed_ratio": 0.0, "residual_ratio": 0.0,
