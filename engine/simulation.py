@@ -274,6 +274,8 @@ class Simulation:
         new_vel = np.where(is_fluid[:, None], ustar + dt * acc, 0.0)
         walls.stop_free_particles(new_vel, vel, pos, free, is_fluid, nbrs.indptr, nbrs.nbr,
                                   nbrs.fij)
+        walls.stop_at_contact(new_vel, vel, pos, is_fluid, nbrs.indptr, nbrs.nbr,
+                              walls.CONTACT * sc.dx)
         shift = shifting.shift_vectors(pos, new_vel, is_fluid, near_surface, nbrs.indptr,
                                        nbrs.nbr, nbrs.fij, self.volume, self.h, sc.dx, dt)
         tic = _lap(phases, "shifting", tic)

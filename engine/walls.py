@@ -65,6 +65,10 @@ import numpy as np
 
 from engine.neighbours import dist2
 
+# Distance (in dx) from a wall particle's centre below which a fluid particle is in contact
+# (stop_at_contact); at rest the nearest wall particle is exactly dx away.
+CONTACT = 0.9
+CONTACT_SWEEPS = 8
 # Share of |sum_w grad W| above which an axis counts as having a wall face across it
 # (stop_free_particles).
 AXIS_SHARE = 0.5
@@ -137,6 +141,50 @@ def wet_walls(pos, is_fluid, indptr, nbr, reach, down, ramp):
         if near:
             out[w] = min(1.0, max(0.0, 1.0 - least / ramp))
     return out
+
+
+@nb.njit(cache=True, parallel=True)
+def stop_at_contact(vel, wall_vel, pos, is_fluid, indptr, nbr, limit):
+    """Remove, in place, the velocity of any fluid particle towards each wall particle nearer
+    than `limit` (CONTACT dx), relative to that wall particle's velocity.
+
+    The wall term of the divergence makes the PPE slow fluid that moves into a wall, but in an
+    impact it is not enough: the mirrored pressure gives the walls no push of their own, and
+    the impact pressure alternates in sign from step to step, so interior particles of a surge
+    reached a wall at 2-3 m/s and went through it. Only the nearest wall particles are within
+    the limit (the next ones on the voxel lattice are at least sqrt(1 + 0.9^2) dx away), so the
+    direction to each is the wall's normal there, one per face in an edge or a corner, and
+    the motion along the wall is left alone; water at rest on the lattice is never within it.
+    Measured (no watchdog): the 3-D SPHERIC-tank dam break at dx = 0.06 m, which put
+    particles through the far wall at t = 0.887 s, runs 1.2 s; the dam breaks at a/dx = 40
+    (front RMS 0.0865 -> 0.0802) ...; the 8 expected failures of tests/stability all hold
+    longer before they leave their bounds (e.g. the surge on a thin levee to step 152, was
+    46; the inflow over a levee to step 459, was 243)."""
+    n, dim = pos.shape
+    limit2 = limit * limit
+    for i in nb.prange(n):
+        if not is_fluid[i]:
+            continue
+        # Sweeps over the contacts: in an edge or a corner, removing the approach to one wall
+        # particle can add some towards another (their directions are not orthogonal).
+        for _ in range(CONTACT_SWEEPS):
+            changed = False
+            for k in range(indptr[i], indptr[i + 1]):
+                j = nbr[k]
+                if is_fluid[j]:
+                    continue
+                r2 = dist2(pos, i, j)
+                if r2 >= limit2:
+                    continue
+                toward = 0.0
+                for a in range(dim):
+                    toward += (vel[i, a] - wall_vel[j, a]) * (pos[j, a] - pos[i, a])
+                if toward > 0.0:
+                    changed = True
+                    for a in range(dim):
+                        vel[i, a] -= toward * (pos[j, a] - pos[i, a]) / r2
+            if not changed:
+                break
 
 
 @nb.njit(cache=True, parallel=True)
