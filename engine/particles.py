@@ -16,6 +16,7 @@ import numpy as np
 
 from engine.errors import SceneError
 from engine.scene import SIDES, Box, Scene
+from engine.terrain.lattice import lattice_cells
 
 FLUID, WALL, STRUCTURE, BUFFER = 0, 1, 2, 3  # BUFFER: the inflow's (engine.effects.inflow)
 NO_GROUP = -1
@@ -74,12 +75,11 @@ def _inside_any(points: np.ndarray, boxes: list[Box]) -> np.ndarray:
 
 def tank_faces(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
     """The faces of the tank the wall particles make: the domain box rounded to a whole number
-    of spacings from domain.min (at least one), as the lattice is. A domain 3.22 m long at
+    of spacings from domain.min (engine.terrain.lattice.lattice_cells). A domain 3.22 m long at
     dx = 0.06 m has its end wall's face at 3.24 m, where fluid particles can rest at 3.21 m
     and move beyond 3.22 m without touching the wall."""
     lo = np.asarray(scene.domain.min, dtype=np.float64)
-    size = np.asarray(scene.domain.max, dtype=np.float64) - lo
-    return lo, lo + np.maximum(np.rint(size / scene.dx), 1) * scene.dx
+    return lo, lo + lattice_cells(scene) * scene.dx
 
 
 def _wall_shell(scene: Scene) -> np.ndarray:

@@ -44,11 +44,19 @@ class Lattice:
         return np.asarray(self.origin) + (ijk + 0.5) * self.dx
 
 
+def lattice_cells(scene: Scene) -> np.ndarray:
+    """Lattice sites per axis in the domain box: the centres domain.min + (i + 1/2) dx at or
+    below domain.max, at least one. A size that is not a whole number of spacings is rounded to
+    the nearest (up at a half); the walls' faces follow (engine.particles.tank_faces)."""
+    size = np.asarray(scene.domain.max, dtype=np.float64) - np.asarray(scene.domain.min)
+    return np.maximum(np.floor(size / scene.dx - 0.5 + 1e-9).astype(int) + 1, 1)
+
+
 def scene_lattice(scene: Scene) -> Lattice:
     if scene.dimensions != 3:
         raise ValueError("terrain scenes are 3-D")
     lo = np.asarray(scene.domain.min, dtype=np.float64)
-    n = np.maximum(np.rint(np.asarray(scene.domain.size) / scene.dx), 1).astype(int)
+    n = lattice_cells(scene)
     return Lattice(
         origin=(float(lo[0]), float(lo[1]), float(lo[2])),
         dx=float(scene.dx),

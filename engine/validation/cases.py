@@ -136,7 +136,7 @@ def track(scene: Scene, sample: Callable[[Simulation], float]) -> dict:
             "rollbacks": len(watchdog.events), "failure": failure}
 
 
-def _front(sim: Simulation) -> float:
+def surge_front(sim: Simulation) -> float:
     fluid = sim.state.kind == FLUID
     return dam_break.front(sim.state.position[fluid], sim.scene.dx)
 
@@ -146,7 +146,7 @@ def _dam_measure(scene: Scene, validation_dir: Path) -> dict:
 
     ref = dam_break.reference(validation_dir)
     tic = time.perf_counter()
-    run = track(scene, _front)
+    run = track(scene, surge_front)
     wall = time.perf_counter() - tic
     # RMS over the reference points reached (all of them unless the run failed early).
     t_scaled = run["times"] * math.sqrt(2 * dam_break.G / dam_break.A) + dam_break.TIME_SHIFT

@@ -2,7 +2,8 @@
 slope, water squeezed through an opening narrower than the kernel support, a surge against a
 levee thinner than the support. Every step is checked (tests/stability/invariants.py).
 
-Only the first passes with today's engine. The others blow up; each is kept here as a strict
+The dam-break surge and, at h = 1.2 dx, its impact on a far wall pass with today's engine.
+The others blow up; each is kept here as a strict
 xfail (it fails the suite the day it passes, so the xfail is removed and the case becomes a
 plain test) with the step where it leaves the bounds and the step where it blows up (a
 non-finite value, a particle outside the domain, speed above 5 sqrt(2 g H), ...: the
@@ -36,17 +37,26 @@ FAILS = pytest.mark.xfail(strict=True, raises=AssertionError,
                           reason="the engine blows up (see the comment of the test)")
 
 
-@FAILS
 def test_dam_break_hits_the_far_wall_and_plunges() -> None:
     # Hard: the front hits the wall at 1.5 m/s, turns into a jet up the wall, falls back and
-    # plunges onto the flow beneath. Fails: step 117 (t = 0.141 s), a jet of 3.0 m/s
-    # (2 sqrt(2gH)) at the wall; blows up at step 121 (t = 0.143 s): particle 181 goes
-    # through the +x wall at z = 1.8 dx, after its pressure alternated in sign from step to
-    # step from step 114 on (7853, -1743, 10816, -4800 Pa). Every variant tried fails at the
-    # impact (tank 1.25-4 a, column 0.5-2 a high, a/dx 8-20, h 1-1.3 dx, cfl 0.1, alpha 0-0.1,
-    # a wet bed of 2-4 layers). With h = 1.2 dx (as validated) and a/dx = 10 it gets through
-    # the impact, but the energy jumps by 0.0955 M g H at step 141 (t = 0.171 s) and a particle
-    # goes through the floor at t = 0.381 s.
+    # plunges onto the flow beneath; the impact pressure alternates in sign from step to step
+    # next to the wall. With h = 1.2 dx (as the dam break is validated) and a/dx = 10 it holds
+    # since the contact stop (engine.walls.stop_at_contact; before it, energy up by
+    # 0.0955 M g H at step 141 and a particle through the floor at t = 0.381 s).
+    # Measured: 0.5 s, density error 0.19, speed 1.93 sqrt(2gH) (bound 2), energy growth
+    # 0.027 M g H.
+    _, monitor = simulate(cases.dam_break_wall(10, duration=0.5, h_over_dx=1.2), IMPACT)
+    print(monitor.summary())
+    assert monitor.steps > 300
+
+
+@FAILS
+def test_dam_break_hits_the_far_wall_with_h_equal_to_dx() -> None:
+    # The same with h = dx (every variant tried fails at the impact: tank 1.25-4 a, column
+    # 0.5-2 a high, a/dx 8-20, cfl 0.1, alpha 0-0.1, a wet bed of 2-4 layers). Fails: step 102
+    # (t = 0.132 s), a jet of 3.1 m/s (2.07 sqrt(2gH)) up the wall; it runs its 0.5 s without
+    # blowing up (a particle went through the wall at step 121, t = 0.143 s, before the contact
+    # stop). At a/dx = 20 it blows up at step 1348.
     _, monitor = simulate(cases.dam_break_wall(10, duration=0.5), IMPACT)
     print(monitor.summary())
 
@@ -55,10 +65,10 @@ def test_dam_break_hits_the_far_wall_and_plunges() -> None:
 def test_sheet_runs_up_a_dry_one_in_ten_slope() -> None:
     # Hard: the tip of the surge thins to one or two particles over a dry bed; each step of the
     # staircase (1 dx high, 10 dx long) is a small vertical face for the tip to climb. Fails:
-    # step 72 (t = 0.102 s), a particle 0.19 dx inside the face of a step; past that the run
-    # goes on up to the fifth step, the energy rises from t = 0.15 s (by 0.058 M g H at
-    # t = 0.3 s) and it blows up at step 327 (t = 0.35 s, 5.4 m/s) within the sheet on the
-    # lower steps. Wider or lower columns, a longer flat or dx = 4 mm blow up before 0.23 s.
+    # step 100 (t = 0.124 s), 2.4 m/s (2.2 sqrt(2gH)) where the tip climbs a step; it blows up
+    # at step 544 (with the contact stop; before it a particle was 0.15 dx inside the face of a
+    # step at step 66 and the run blew up at step 138). Wider or lower columns, a longer flat
+    # or dx = 4 mm blew up before 0.23 s.
     _, monitor = simulate(cases.slope_runup(duration=0.6), IMPACT)
     print(monitor.summary())
 
@@ -75,7 +85,9 @@ def test_sheet_runs_up_a_smooth_slope() -> None:
     # 0.047 M g H (5 of 6 over the 0.04 bound). Since the walls above the water are dry
     # (engine.walls): fails at step 386 (t = 0.48 s), energy up by 0.077 M g H in one step in
     # the pool the sheet leaves at the back wall on its way back; jittered: 0.094, 0.028,
-    # 0.058, 0.051, 0.044, 0.105 (5 of 6 over).
+    # 0.058, 0.051, 0.044, 0.105 (5 of 6 over). With the contact stop (engine.walls) it
+    # holds within the bounds to step 369 and blows up at step 370 (t = 0.488 s): five
+    # particles thrown through the floor in one step.
     _, monitor = simulate(cases.tilted_runup(duration=0.6), IMPACT)
     print(monitor.summary())
 
@@ -83,11 +95,12 @@ def test_sheet_runs_up_a_smooth_slope() -> None:
 @FAILS
 def test_water_squeezed_through_an_opening_narrower_than_the_support() -> None:
     # Hard: the opening (1.5 dx: one row of particles) has walls above and below within the
-    # support of every particle in it; the jet leaving it runs over the dry basin floor. Fails:
-    # step 102 (t = 0.20 s), energy up by 0.047 M g H; blows up at step 106 (t = 0.206 s): a
-    # particle goes through the floor behind the barrier (x = 7.3 dx). An opening of 3 dx
-    # blows up at step 277; with a barrier 2 dx thick openings of 1.5 and 2 dx blow up at
-    # steps 183 and 122.
+    # support of every particle in it; the jet leaving it runs over the dry basin floor. Fails
+    # and blows up at step 234 (t = 0.345 s): 7.5 m/s in the jet (with the contact stop; before
+    # it the energy rose by 0.044 M g H at step 134 and a particle went through the floor
+    # behind the barrier). An opening of 3 dx blows up at step 232; with a barrier 2 dx thick
+    # an opening of 2 dx blows up at step 240 and one of 1.5 dx holds to 0.5 s, with the
+    # energy 0.041 M g H up at step 289 (benchmarks/stability_long.py).
     _, monitor = simulate(cases.gap(opening=1.5, thickness=4, duration=0.5), IMPACT)
     print(monitor.summary())
 
@@ -95,10 +108,11 @@ def test_water_squeezed_through_an_opening_narrower_than_the_support() -> None:
 @FAILS
 def test_surge_against_a_levee_one_spacing_thick() -> None:
     # Hard: the levee is one column of wall particles; the water's support reaches through it
-    # to the dry side. Fails and blows up at step 59 (t = 0.083 s): 7.1 m/s as the surge
-    # reaches the levee. At rest the same levee holds (test_still_water); with water at rest
-    # on both sides at different levels (16 and 8 spacings) it blows up at step 34
-    # (t = 0.061 s, 10 m/s): the low side's surface particle at the levee is pushed away from
+    # to the dry side. Fails: step 152 (t = 0.135 s), 2.5 m/s (2 x sqrt(2gH)) at the levee;
+    # blows up at step 362 (with the contact stop; before it, 3.5 m/s at step 46). At rest the
+    # same levee holds (test_still_water); with water at rest on both sides at different
+    # levels (16 and 8 spacings) it blows up at step 167 (t = 0.305 s, 6.8 m/s; step 34
+    # before the dry-above walls): the low side's surface particle at the levee is pushed away from
     # it from the first step (the high side's pressure acts through the levee, whose
     # thickness is a third of the support), then the whole tank blows up.
     _, monitor = simulate(cases.thin_levee(duration=0.6), IMPACT)

@@ -37,8 +37,9 @@ def test_water_leaves_through_an_open_side() -> None:
 
 @FAILS
 def test_water_leaves_through_an_open_side_for_longer() -> None:
-    # The same tank for 1.5 s. Fails: step 261 (t = 0.80 s), a particle at 2.03 m/s
-    # (1.6 sqrt(2gH)) as the tank empties.
+    # The same tank for 1.5 s. Fails: step 316 (t = 0.91 s), a particle at 2.95 m/s
+    # (2.4 sqrt(2gH)) as the tank empties; it runs its 1.5 s without blowing up since the
+    # contact stop (engine.walls; before it, it blew up at step 293).
     _, monitor = simulate(cases.open_tank(duration=1.5), SURGE)
     print(monitor.summary())
 
@@ -46,9 +47,10 @@ def test_water_leaves_through_an_open_side_for_longer() -> None:
 @FAILS
 def test_dam_break_surge_leaves_through_an_open_end() -> None:
     # The Martin & Moyce column in a tank 3 a long whose far end is open: the surge runs out.
-    # Fails: step 175 (t = 0.20 s), density error 0.24 after the surge has left; with
-    # h = 1.2 dx a particle goes through the floor at x = 0.031 m (t = 0.228 s, step 164),
-    # at a/dx = 20 at x = 0.034 m (t = 0.177 s).
+    # Fails: step 209 (t = 0.237 s), the energy 0.042 M g H up (bound 0.04) after the surge
+    # has left; with h = 1.2 dx, 2.9 m/s (2.3 sqrt(2gH)) at step 167. Neither blows up within
+    # 0.4 s since the contact stop (engine.walls; before it, with h = 1.2 dx a particle went
+    # through the floor at step 157).
     _, monitor = simulate(cases.open_dam_break(10, duration=0.4), SURGE)
     print(monitor.summary())
 
@@ -73,8 +75,10 @@ def test_inflow_stream_runs_into_a_levee() -> None:
 @FAILS
 def test_inflow_stream_overtops_a_levee() -> None:
     # The same stream and levee at 0.4 m, for 1 s: it should run up the levee, overtop it and
-    # leave over the open end. Fails: at step 228 (t = 0.28 s) two particles go through the
-    # floor at the foot of the levee (x = 0.357 m, z = -1.1 dx). With the levee at 0.7 m the
+    # leave over the open end. Fails: step 459 (t = 0.53 s), a jet of 4.8 m/s (2.3 x the
+    # forcing speed) up the levee; blows up at step 1151 (with the contact stop, engine.walls;
+    # before it, 4.6 m/s at step 243 and a blow-up at step 865). Before the dry-above walls two
+    # particles went through the floor at the foot of the levee. With the levee at 0.7 m the
     # stream runs up and starts to overtop at 0.65 s and blows up at step 637 (t = 0.68 s,
     # 15 m/s); with u = 0.5 m/s a particle goes through the floor at x = 0.24 m (t = 0.32 s);
     # at dx = 7.5 mm 7.4 m/s at t = 0.30 s; at dx = 5 mm the inflow emits its second column

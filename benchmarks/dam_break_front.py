@@ -1,0 +1,60 @@
+"""The Martin & Moyce (1952) dam-break front at one resolution, point by point.
+
+    /work/venv/bin/python benchmarks/dam_break_front.py [--width-over-dx 40] [--h-over-dx 1.2]
+        [--out runs/dam_break_front.json]
+
+Runs engine.validation's scene (as tests/engine/test_validation.py does for a/dx = 10 and 20)
+with the engine's watchdog, prints Z = x_front / a of the run and of the laboratory data at the
+reference times T (T of the run shifted by dam_break.TIME_SHIFT) and the RMS, and writes them
+as JSON.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.append(str(ROOT))  # after PYTHONPATH, so another checkout can be measured
+
+from engine.validation import cases, dam_break  # noqa: E402
+from service.accuracy import DEFAULT_VALIDATION  # noqa: E402
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--width-over-dx", type=int, default=40)
+    ap.add_argument("--h-over-dx", type=float, default=1.2)
+    ap.add_argument("--out", default=str(ROOT / "runs" / "dam_break_front.json"))
+    args = ap.parse_args(argv)
+
+    scene = cases.dam_break_scene(2, args.width_over_dx, h_over_dx=args.h_over_dx)
+    tic = time.perf_counter()
+    run = cases.track(scene, cases.surge_front)
+    wall = time.perf_counter() - tic
+    ref = dam_break.reference(DEFAULT_VALIDATION)
+    t_scaled = run["times"] * math.sqrt(2 * dam_break.G / dam_break.A) + dam_break.TIME_SHIFT
+    z = np.interp(ref[:, 0], t_scaled, run["values"] / dam_break.A)
+    rms = dam_break.rms_error(run["times"], run["values"], ref)
+    for (t_ref, z_ref), z_run in zip(ref, z, strict=True):
+        print(f"T = {t_ref:.2f}: Z lab {z_ref:.3f}, run {z_run:.3f} ({z_run - z_ref:+.3f})")
+    print(f"a/dx = {args.width_over_dx}, h = {args.h_over_dx} dx: RMS {rms:.4f}, "
+          f"{run['steps']} steps, {run['rollbacks']} rollbacks, {wall:.1f} s wall"
+          + (f", failed: {run['failure']}" if run["failure"] else ""))
+    out = {"width_over_dx": args.width_over_dx, "h_over_dx": args.h_over_dx, "rms": rms,
+           "steps": run["steps"], "rollbacks": run["rollbacks"], "failure": run["failure"],
+           "wall_s": wall, "T": ref[:, 0].tolist(), "Z_lab": ref[:, 1].tolist(),
+           "Z_run": z.tolist()}
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.out).write_text(json.dumps(out, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
