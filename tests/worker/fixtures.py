@@ -121,8 +121,6 @@ def engine_ready(tmp_path_factory: pytest.TempPathFactory) -> Path:
     Numba cache, so that the worker tests' solver processes do not all compile at once."""
     out = tmp_path_factory.mktemp("warm") / "tiny"
     proc = _run_cli_scene(TINY_SCENE, out)
-    if proc.returncode != 0 and "NotImplementedError" in proc.stderr:
-        pytest.skip("engine.run is not implemented yet")
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-4000:]
     assert (out / "result.h5").is_file()
     assert not list(out.glob("checkpoint*")), "a finished run leaves no checkpoint files"
