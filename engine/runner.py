@@ -119,17 +119,17 @@ def run(
 
     while frames_done < len(frame_times) and frame_times[frames_done] <= state.time + EPS_T:
         stage_frame(sim.state.time)
-    bookmark: dict = {}
 
-    def snapshot() -> None:
+    def snapshot(barrier: bool = False) -> None:
         """The watchdog's snapshot of the state, and of what the run has recorded by then, so
         that a rollback also takes back the discarded steps' diagnostics, frames and maxima."""
-        watchdog.snapshot(sim)
-        bookmark.update(diag_len=len(diagnostics["time"]), frames_done=frames_done,
-                        cfl_violations=meta["cfl_violations"], grid=copy.deepcopy(grid))
+        watchdog.snapshot(sim, extra=dict(
+            diag_len=len(diagnostics["time"]), frames_done=frames_done,
+            cfl_violations=meta["cfl_violations"], grid=copy.deepcopy(grid)), barrier=barrier)
 
     def roll_back() -> None:
         nonlocal frames_done, grid
+        bookmark = watchdog.restored
         for values in diagnostics.values():
             del values[bookmark["diag_len"]:]
         frames_done = bookmark["frames_done"]  # later frames are staged again, overwritten
@@ -181,7 +181,7 @@ def run(
             grid.write(tmp_grid)
             os.replace(tmp_grid, grid_path)  # before the checkpoint that refers to it
             save_checkpoint(ckpt, sim.state, meta)
-            snapshot()  # a rollback never goes back past the checkpoint on disk
+            snapshot(barrier=True)  # a rollback never goes back past the checkpoint on disk
             wall0 = time.perf_counter()
         if progress is not None:
             elapsed = time.perf_counter() - step_wall0

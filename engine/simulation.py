@@ -48,6 +48,10 @@ DIAGNOSTICS = (
     "n_active",
     "n_outside",
 )
+# Relaxation of packed particles next to the free surface (step): measured on the 28 long 2-D
+# cases of benchmarks/stability_long.py, 0 / 0.2 / 0.5: 19 / 27 / 24 hold, 10 / 17 / 15 within
+# the suite's bounds.
+PACKED_ALPHA = 0.2
 HOOKS = ("predict", "before_solve", "before_move", "after_move")
 
 
@@ -147,7 +151,6 @@ class Simulation:
         # rho0 |g| times the domain height: no still water reaches it
         self.p_ref_cap = self.rho0 * self.body_accel * float(self.hi[-1] - self.lo[-1])
         self.dt_scale = 1.0  # lowered by the watchdog after a blow-up
-        self._cold = not np.any(self.state.pressure)
         if self.effects is None:
             self.effects = build_effects(sc, self.particles)
         self._hooks = {h: [e for e in self.effects if e.overrides(h)] for h in HOOKS}
@@ -238,6 +241,13 @@ class Simulation:
         # the free surface (truncated support), and measured against the lattice at rest.
         dense = is_fluid & ~near_surface
         source[dense] += self.alpha * (self.rho_lattice - rho[dense]) / (dt * dt)
+        # Next to the surface the summation density under-counts (truncated support), so a
+        # particle there that is still denser than the lattice is packed: it relaxes at
+        # PACKED_ALPHA whatever the scene's alpha. Shifting leaves these particles alone, and
+        # without this they clumped (0.4 dx apart in an impact's corner) and the pressure
+        # between the clump and the surface flung them up the wall.
+        packed = near_surface & ~free & is_fluid & (rho > self.rho_lattice)
+        source[packed] += PACKED_ALPHA * (self.rho_lattice - rho[packed]) / (dt * dt)
         role = np.full(n, UNKNOWN, dtype=np.int8)
         role[free] = DIRICHLET
         role[~is_fluid] = WALL
@@ -250,7 +260,9 @@ class Simulation:
         # The gradient needs the pressure of the last step (see pressure_acceleration); from
         # rest, that of a first solve.
         p = st.pressure[:n].copy()
-        for _ in range(2 if self._cold else 1):
+        # (A state with no pressure at all is a start from rest, also after a watchdog rollback
+        # to t = 0: with p^n = 0 the first step's gradient would lift the surface.)
+        for _ in range(1 if np.any(p) else 2):
             p_last = p
             matrix, rhs = assemble(pos, nbrs.indptr, nbrs.nbr, nbrs.fij, source, role, p_fixed,
                                    self.rho_g, wet, self.volume, self.eta2)
@@ -260,7 +272,6 @@ class Simulation:
             p[role == DIRICHLET] = p_fixed[role == DIRICHLET]
             p[role == WALL] = 0.0
             tic = _lap(phases, "ppe_solve", tic)
-        self._cold = False
 
         # The last pressure cancels the symmetric gradient's error on a truncated support
         # (engine.operators.pressure_acceleration); it is explicit, so where it is far above

@@ -2,8 +2,8 @@
 slope, water squeezed through an opening narrower than the kernel support, a surge against a
 levee thinner than the support. Every step is checked (tests/stability/invariants.py).
 
-The dam-break surge and, at h = 1.2 dx, its impact on a far wall pass with today's engine.
-The others blow up; each is kept here as a strict
+The dam-break surge, its impact on a far wall at h = 1.2 dx and the squeeze through an opening
+pass with today's engine. The others leave their bounds; each is kept here as a strict
 xfail (it fails the suite the day it passes, so the xfail is removed and the case becomes a
 plain test) with the step where it leaves the bounds and the step where it blows up (a
 non-finite value, a particle outside the domain, speed above 5 sqrt(2 g H), ...: the
@@ -14,8 +14,10 @@ the failures.
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
+from engine.particles import FLUID
 from engine.validation import dam_break
 
 from . import cases
@@ -57,6 +59,8 @@ def test_dam_break_hits_the_far_wall_with_h_equal_to_dx() -> None:
     # (t = 0.132 s), a jet of 3.1 m/s (2.07 sqrt(2gH)) up the wall; it runs its 0.5 s without
     # blowing up (a particle went through the wall at step 121, t = 0.143 s, before the contact
     # stop). At a/dx = 20 it blows up at step 1348.
+    # Now (with the packed relaxation of engine.simulation): step 102, 3.5 m/s; no blow-up in
+    # 0.5 s, nor at a/dx = 20 (out of bounds at step 211).
     _, monitor = simulate(cases.dam_break_wall(10, duration=0.5), IMPACT)
     print(monitor.summary())
 
@@ -69,6 +73,8 @@ def test_sheet_runs_up_a_dry_one_in_ten_slope() -> None:
     # at step 544 (with the contact stop; before it a particle was 0.15 dx inside the face of a
     # step at step 66 and the run blew up at step 138). Wider or lower columns, a longer flat
     # or dx = 4 mm blew up before 0.23 s.
+    # Now (with the packed relaxation of engine.simulation): step 58, 4.0 m/s; blows up at
+    # step 597 of the 1 s variant.
     _, monitor = simulate(cases.slope_runup(duration=0.6), IMPACT)
     print(monitor.summary())
 
@@ -88,21 +94,27 @@ def test_sheet_runs_up_a_smooth_slope() -> None:
     # 0.058, 0.051, 0.044, 0.105 (5 of 6 over). With the contact stop (engine.walls) it
     # holds within the bounds to step 369 and blows up at step 370 (t = 0.488 s): five
     # particles thrown through the floor in one step.
+    # Now (with the packed relaxation of engine.simulation): step 114 (t = 0.149 s), energy
+    # up by 0.075 M g H; no blow-up in 1 s.
     _, monitor = simulate(cases.tilted_runup(duration=0.6), IMPACT)
     print(monitor.summary())
 
 
-@FAILS
 def test_water_squeezed_through_an_opening_narrower_than_the_support() -> None:
     # Hard: the opening (1.5 dx: one row of particles) has walls above and below within the
-    # support of every particle in it; the jet leaving it runs over the dry basin floor. Fails
-    # and blows up at step 234 (t = 0.345 s): 7.5 m/s in the jet (with the contact stop; before
-    # it the energy rose by 0.044 M g H at step 134 and a particle went through the floor
-    # behind the barrier). An opening of 3 dx blows up at step 232; with a barrier 2 dx thick
-    # an opening of 2 dx blows up at step 240 and one of 1.5 dx holds to 0.5 s, with the
-    # energy 0.041 M g H up at step 289 (benchmarks/stability_long.py).
-    _, monitor = simulate(cases.gap(opening=1.5, thickness=4, duration=0.5), IMPACT)
+    # support of every particle in it; the jet leaving it runs over the dry basin floor, and
+    # the water packs against the barrier. Holds since packed particles next to the surface
+    # relax to the lattice density (engine.simulation, PACKED_ALPHA); before, 7.5 m/s in the
+    # jet and a blow-up at step 234 (t = 0.345 s). Measured: 310 steps, density error 0.123,
+    # speed 1.34 sqrt(2gH), energy growth 0.0045 M g H, centres 0.18 dx or more outside the
+    # barrier. With a barrier 2 dx thick, openings of 1.5 and 2 dx also hold within the bounds
+    # for 0.5 s; an opening of 3 dx in the 4 dx barrier leaves them (3.0 m/s at step 180)
+    # without blowing up (benchmarks/stability_long.py).
+    sim, monitor = simulate(cases.gap(opening=1.5, thickness=4, duration=0.5), IMPACT)
     print(monitor.summary())
+    x = sim.state.position[sim.state.kind == FLUID, 0]
+    barrier_end = 14 * sim.scene.dx  # column 10 dx + barrier 4 dx
+    assert np.count_nonzero(x > barrier_end) > 5  # the water went through (13 by 0.5 s)
 
 
 @FAILS
@@ -115,5 +127,8 @@ def test_surge_against_a_levee_one_spacing_thick() -> None:
     # before the dry-above walls): the low side's surface particle at the levee is pushed away from
     # it from the first step (the high side's pressure acts through the levee, whose
     # thickness is a third of the support), then the whole tank blows up.
+    # Now (with the packed relaxation of engine.simulation): step 151 (t = 0.144 s), energy
+    # up by 0.05 M g H; no blow-up in 0.6 s; the two levels at rest hold 1 s (out of the
+    # still-water speed bound from step 2).
     _, monitor = simulate(cases.thin_levee(duration=0.6), IMPACT)
     print(monitor.summary())

@@ -40,19 +40,23 @@ def test_water_leaves_through_an_open_side_for_longer() -> None:
     # The same tank for 1.5 s. Fails: step 316 (t = 0.91 s), a particle at 2.95 m/s
     # (2.4 sqrt(2gH)) as the tank empties; it runs its 1.5 s without blowing up since the
     # contact stop (engine.walls; before it, it blew up at step 293).
+    # Now (with the packed relaxation of engine.simulation): step 302 (t = 0.93 s), 3.5 m/s.
     _, monitor = simulate(cases.open_tank(duration=1.5), SURGE)
     print(monitor.summary())
 
 
-@FAILS
 def test_dam_break_surge_leaves_through_an_open_end() -> None:
-    # The Martin & Moyce column in a tank 3 a long whose far end is open: the surge runs out.
-    # Fails: step 209 (t = 0.237 s), the energy 0.042 M g H up (bound 0.04) after the surge
-    # has left; with h = 1.2 dx, 2.9 m/s (2.3 sqrt(2gH)) at step 167. Neither blows up within
-    # 0.4 s since the contact stop (engine.walls; before it, with h = 1.2 dx a particle went
-    # through the floor at step 157).
-    _, monitor = simulate(cases.open_dam_break(10, duration=0.4), SURGE)
+    # The Martin & Moyce column in a tank 3 a long whose far end is open: the surge runs out,
+    # its tip thin and fast over the dry floor. Holds since packed particles next to the
+    # surface relax (engine.simulation, PACKED_ALPHA); before, the energy rose by 0.042 M g H
+    # at step 209 (and with h = 1.2 dx, 2.9 m/s at step 167). Measured: 321 steps, density
+    # error 0.091, speed 1.07 sqrt(2gH), energy growth 0.037 M g H (bound 0.04: the closest
+    # of the bounds).
+    sim, monitor = simulate(cases.open_dam_break(10, duration=0.4), SURGE)
     print(monitor.summary())
+    removed = sim.state.effects["outflow"]["removed"]
+    assert removed > 0
+    assert np.count_nonzero(sim.state.kind == FLUID) + removed == monitor.n_fluid
 
 
 def test_inflow_stream_runs_into_a_levee() -> None:
@@ -83,5 +87,7 @@ def test_inflow_stream_overtops_a_levee() -> None:
     # 15 m/s); with u = 0.5 m/s a particle goes through the floor at x = 0.24 m (t = 0.32 s);
     # at dx = 7.5 mm 7.4 m/s at t = 0.30 s; at dx = 5 mm the inflow emits its second column
     # twice (12 coincident pairs of particles after step 3) and the run fails at step 4.
+    # Now (with the packed relaxation of engine.simulation): step 563 (t = 0.72 s), 5.0 m/s
+    # up the levee; no blow-up in 1 s.
     _, monitor = simulate(cases.inflow_levee(duration=1.0), STREAM)
     print(monitor.summary())
