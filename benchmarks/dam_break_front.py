@@ -13,12 +13,9 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 import time
 from pathlib import Path
-
-import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.append(str(ROOT))  # after PYTHONPATH, so another checkout can be measured
@@ -39,8 +36,7 @@ def main(argv: list[str] | None = None) -> int:
     run = cases.track(scene, cases.surge_front)
     wall = time.perf_counter() - tic
     ref = dam_break.reference(DEFAULT_VALIDATION)
-    t_scaled = run["times"] * math.sqrt(2 * dam_break.G / dam_break.A) + dam_break.TIME_SHIFT
-    z = np.interp(ref[:, 0], t_scaled, run["values"] / dam_break.A)
+    z = dam_break.front_at_reference(run["times"], run["values"], ref)
     rms = dam_break.rms_error(run["times"], run["values"], ref)
     for (t_ref, z_ref), z_run in zip(ref, z, strict=True):
         print(f"T = {t_ref:.2f}: Z lab {z_ref:.3f}, run {z_run:.3f} ({z_run - z_ref:+.3f})")

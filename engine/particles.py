@@ -1,9 +1,9 @@
 """Initial particle model of a scene: fluid and wall particles on one lattice.
 
 The lattice is x = domain.min + (i + 1/2) dx on every axis. Wall particles fill
-`scene.wall_layers` layers outside every closed side of the domain box (its faces rounded to
-the lattice, tank_faces) (so fluid next to a wall
-has full kernel support) and the inside of obstacle boxes; fluid fills the fluid boxes minus the
+`scene.wall_layers` layers outside every closed side of the domain box, its faces rounded to
+the lattice (tank_faces), so that fluid next to a wall has full kernel support, and the inside
+of obstacle boxes; fluid fills the fluid boxes minus the
 obstacles. Terrain scenes add the terrain model's particles (engine.terrain).
 """
 
@@ -87,7 +87,7 @@ def _wall_shell(scene: Scene) -> np.ndarray:
     continuation of the other sides' walls under and beside the inflow buffer."""
     d, dx, layers = scene.dimensions, scene.dx, scene.wall_layers
     lo, hi = tank_faces(scene)
-    n = np.rint((hi - lo) / dx).astype(int)
+    n = lattice_cells(scene)
     axes = [lo[a] + (np.arange(-layers, n[a] + layers) + 0.5) * dx for a in range(d)]
     grids = np.meshgrid(*axes, indexing="ij")
     pts = np.stack([g.ravel() for g in grids], axis=1)

@@ -155,13 +155,14 @@ def stop_at_contact(vel, wall_vel, pos, is_fluid, indptr, nbr, limit):
     the limit (the next ones on the voxel lattice are at least sqrt(1 + 0.9^2) dx away), so the
     direction to each is the wall's normal there, one per face in an edge or a corner, and
     the motion along the wall is left alone; water at rest on the lattice is never within it.
-    Measured (no watchdog): the 3-D SPHERIC-tank dam break at dx = 0.06 m, which put
-    particles through the far wall at t = 0.887 s, runs 1.2 s; Martin & Moyce front RMS
-    0.188 / 0.038 / 0.087 -> 0.181 / 0.042 / 0.080 at a/dx = 10 / 20 / 40; of the 28 long 2-D
-    cases of benchmarks/stability_long.py 19 hold (15 before), 10 within the suite's bounds
+    Measured with it and before the packed relaxation of engine.simulation (no watchdog;
+    docs/engine.md has the figures with both): the 3-D SPHERIC-tank dam break at dx = 0.06 m,
+    which put particles through the far wall at t = 0.887 s, runs 1.2 s; Martin & Moyce front
+    RMS 0.188 / 0.038 / 0.087 -> 0.181 / 0.042 / 0.080 at a/dx = 10 / 20 / 40; of the 28 long
+    2-D cases of benchmarks/stability_long.py 19 hold (15 before), 10 within the suite's bounds
     (9); the far-wall impact of tests/stability passes at h = 1.2 dx, and the other expected
-    failures there hold longer before they leave their bounds (the surge on a thin levee to
-    step 152, was 46; the inflow over a levee to step 459, was 243)."""
+    failures there hold longer before they leave their bounds (the surge on a thin levee to step
+    152, was 46; the inflow over a levee to step 459, was 243)."""
     n, dim = pos.shape
     limit2 = limit * limit
     for i in nb.prange(n):

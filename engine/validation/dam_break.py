@@ -54,8 +54,13 @@ def reference(validation_dir: Path) -> np.ndarray:
     return data[data[:, 0] <= T_MAX]
 
 
-def rms_error(times: np.ndarray, fronts: np.ndarray, ref: np.ndarray) -> float:
-    """RMS of Z_sim(T) - Z_ref(T) at the reference times, T_sim = t sqrt(2g/a) + shift."""
+def front_at_reference(times: np.ndarray, fronts: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    """Z_sim at the reference times T, with T_sim = t sqrt(2g/a) + shift."""
     t_scaled = times * math.sqrt(2 * G / A) + TIME_SHIFT
-    z = np.interp(ref[:, 0], t_scaled, fronts / A)
+    return np.interp(ref[:, 0], t_scaled, fronts / A)
+
+
+def rms_error(times: np.ndarray, fronts: np.ndarray, ref: np.ndarray) -> float:
+    """RMS of Z_sim(T) - Z_ref(T) at the reference times."""
+    z = front_at_reference(times, fronts, ref)
     return float(np.sqrt(np.mean((z - ref[:, 1]) ** 2)))
