@@ -139,16 +139,19 @@ def _coords(pos, order):
 
 
 @nb.njit(cache=True, parallel=True)
-def _count(pos, xyz, cells, cell_start, shape, radius2):
+def _count(pos, xyz, cells, cell_start, order, shape, radius2, is_wall, wall_sorted):
     n, dim = pos.shape
     x, y, z = xyz[0], xyz[1], xyz[2]
     counts = np.zeros(n, dtype=np.int64)
     for i in nb.prange(n):
         xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2] if dim == 3 else 0.0
+        wall_i = is_wall[i]
         cnt = 0
         for row in range(3 ** (dim - 1)):
             lo, hi = x_run(cells[i], row, shape, cell_start)
             for k in range(lo, hi):
+                if wall_i and wall_sorted[k] and order[k] != i:
+                    continue
                 dx, dy, dz = xi - x[k], yi - y[k], zi - z[k]
                 if dx * dx + dy * dy + dz * dz < radius2:
                     cnt += 1
@@ -157,7 +160,8 @@ def _count(pos, xyz, cells, cell_start, shape, radius2):
 
 
 @nb.njit(cache=True, parallel=True)
-def _fill(pos, xyz, cells, cell_start, order, shape, radius2, indptr, h, mass, is_wall):
+def _fill(pos, xyz, cells, cell_start, order, shape, radius2, indptr, h, mass, is_wall,
+          wall_sorted):
     n, dim = pos.shape
     x, y, z = xyz[0], xyz[1], xyz[2]
     nbr = np.empty(indptr[n], dtype=np.int32)
@@ -169,9 +173,12 @@ def _fill(pos, xyz, cells, cell_start, order, shape, radius2, indptr, h, mass, i
         w = indptr[i]
         dens = 0.0
         dens_wall = 0.0
+        wall_i = is_wall[i]
         for row in range(3 ** (dim - 1)):
             lo, hi = x_run(cells[i], row, shape, cell_start)
             for k in range(lo, hi):
+                if wall_i and wall_sorted[k] and order[k] != i:
+                    continue
                 dx, dy, dz = xi - x[k], yi - y[k], zi - z[k]
                 r2 = dx * dx + dy * dy + dz * dz
                 if r2 < radius2:
@@ -194,7 +201,7 @@ class Neighbours:
     indptr: np.ndarray  # (n + 1,) int64
     nbr: np.ndarray  # (nnz,) int32, self included
     fij: np.ndarray  # (nnz,) (1/r) dW/dr
-    rho: np.ndarray  # (n,) summation density, sum_j m W_ij
+    rho: np.ndarray  # (n,) summation density, sum_j m W_ij (for a wall: over fluid j)
     rho_wall: np.ndarray  # (n,) the part of rho from wall particles
     cells: np.ndarray  # (n,) cell index of each particle
 
@@ -206,15 +213,18 @@ class Neighbours:
 def find_neighbours(
     pos: np.ndarray, grid: CellGrid, h: float, mass: float, is_wall: np.ndarray
 ) -> Neighbours:
-    """All pairs closer than 3h, with kernel factors and summation density."""
+    """All pairs closer than 3h, with kernel factors and summation density; a wall row lists
+    only its fluid neighbours and itself (no step uses a wall-wall pair, and in a terrain
+    scene walls are most of the active particles), so a wall's rho is its fluid part."""
     radius2 = (3.0 * h) ** 2
     assert grid.size >= 3.0 * h * (1 - 1e-12), "cells must be at least the kernel support"
     cells = cell_index(pos, grid.origin, grid.size, grid.shape)
     cell_start, order = bin_particles(cells, grid.n_cells)
     xyz = _coords(pos, order)
-    counts = _count(pos, xyz, cells, cell_start, grid.shape, radius2)
+    wall_sorted = is_wall[order]
+    counts = _count(pos, xyz, cells, cell_start, order, grid.shape, radius2, is_wall, wall_sorted)
     indptr = np.zeros(pos.shape[0] + 1, dtype=np.int64)
     np.cumsum(counts, out=indptr[1:])
     nbr, fij, rho, rho_wall = _fill(pos, xyz, cells, cell_start, order, grid.shape, radius2,
-                                    indptr, h, mass, is_wall)
+                                    indptr, h, mass, is_wall, wall_sorted)
     return Neighbours(indptr=indptr, nbr=nbr, fij=fij, rho=rho, rho_wall=rho_wall, cells=cells)

@@ -52,6 +52,9 @@ DIAGNOSTICS = (
 # cases of benchmarks/stability_long.py, 0 / 0.2 / 0.5: 19 / 27 / 24 hold, 10 / 17 / 15 within
 # the suite's bounds.
 PACKED_ALPHA = 0.2
+# How far (in dx) fluid may move before the active walls are chosen again (engine.active): a
+# wider margin re-orders (and rebuilds the AMG hierarchy) less often but keeps more walls.
+ACTIVE_MARGIN = 1.5
 HOOKS = ("predict", "before_solve", "before_move", "after_move")
 
 
@@ -136,6 +139,7 @@ class Simulation:
         self.down = self.gravity / self.body_accel if self.body_accel > 0.0 else np.zeros(self.dim)
         self.u_release = U_RELEASE * np.sqrt(self.body_accel * self.h)
         self.beta = sc.free_surface.beta
+        self.active_margin = ACTIVE_MARGIN * sc.dx
         margin = (sc.wall_layers + 1) * sc.dx
         self.lo, self.hi = tank_faces(sc)  # where the walls are
         # Fluid beyond a closed side has gone through a wall; beyond an open or inflow side
@@ -177,11 +181,8 @@ class Simulation:
         """Re-order particles by cell with the active ones first, and fix the active set."""
         st, grid = self.state, self.grid
         cells = cell_index(st.position, grid.origin, grid.size, grid.shape)
-        is_fluid = st.kind == FLUID
-        fluid_cells = active.occupied_cells(cells[is_fluid], grid.n_cells)
-        near = active.dilate_cells(fluid_cells, grid.shape, 2)
-        self._trigger = active.dilate_cells(fluid_cells, grid.shape, 1)
-        is_active = is_fluid | near[cells]
+        is_active = active.near_fluid(st.position, st.kind == FLUID,
+                                      self.scene.support + self.active_margin)
         if self._always_active:
             is_active |= np.isin(st.kind, self._always_active)
         # Stable sort by (inactive, cell): active particles first, each block in cell order.
@@ -189,10 +190,12 @@ class Simulation:
         order = np.argsort(key, kind="stable")
         st.permute(order)
         self.n_active = int(np.count_nonzero(is_active))
+        self._anchor = st.position[: self.n_active].copy()
         self.solver.invalidate()
 
-    def _needs_rebuild(self, cells: np.ndarray, is_fluid: np.ndarray) -> bool:
-        return not bool(np.all(self._trigger[cells[is_fluid]]))
+    def _needs_rebuild(self, pos: np.ndarray, is_fluid: np.ndarray) -> bool:
+        return (self._anchor.shape != pos.shape
+                or active.moved_beyond(pos, self._anchor, is_fluid, self.active_margin))
 
     # ---- one step --------------------------------------------------------------------------
     def step(self, dt_cap: float = np.inf) -> StepRecord:
@@ -204,9 +207,8 @@ class Simulation:
 
         n = self.n_active
         pos = st.position[:n]
-        cells = cell_index(pos, self.grid.origin, self.grid.size, self.grid.shape)
         is_fluid = st.kind[:n] == FLUID
-        if self._needs_rebuild(cells, is_fluid):
+        if self._needs_rebuild(pos, is_fluid):
             self.rebuild()
             n = self.n_active
             pos = st.position[:n]

@@ -66,13 +66,16 @@ def read_monai_grid(path: str | Path | None = None) -> Grid:
 
 def monai_domain(dx: float) -> dict[str, Any]:
     """Inside the bathymetry's footprint, whole cells of dx on every axis (so the lattice and
-    the engine's box walls fit exactly); bottom below the deepest point, top above the land."""
+    the engine's box walls fit exactly); bottom below the deepest point, top above the land
+    and open (the basin has no lid: a closed one put 22k wall particles 4 dx above the water
+    at dx 0.05 m, within the active reach)."""
     nx = math.floor(CELL * (SHAPE[0] - 1) / dx + 1e-9)
     ny = math.floor(CELL * (SHAPE[1] - 1) / dx + 1e-9)
     z0 = -dx * math.ceil(0.13535 / dx - 1e-9)
     nz = math.ceil((0.15 - z0) / dx - 1e-9)
     r = lambda v: round(v, 10)  # noqa: E731 - keep 0.15, not 0.15000000000000002, in JSON
-    return {"min": [0.0, 0.0, r(z0)], "max": [r(nx * dx), r(ny * dx), r(z0 + nz * dx)]}
+    return {"min": [0.0, 0.0, r(z0)], "max": [r(nx * dx), r(ny * dx), r(z0 + nz * dx)],
+            "open_sides": ["+z"]}
 
 
 def monai_scene_dict(dx: float, stl_ref: str) -> dict[str, Any]:

@@ -1,4 +1,4 @@
-"""Cell-list neighbour search equals brute force."""
+"""Cell-list neighbour search equals brute force (a wall row: its fluid neighbours and itself)."""
 
 import numpy as np
 import pytest
@@ -17,7 +17,11 @@ def test_equals_brute_force(dim: int) -> None:
     nb = find_neighbours(pos, grid, h, 2.0, is_wall)
     d = np.linalg.norm(pos[:, None, :] - pos[None, :, :], axis=2)
     for i in range(0, n, 7):
-        expected = set(np.flatnonzero(d[i] < 3 * h))
+        near = d[i] < 3 * h
+        if is_wall[i]:  # no step uses a wall-wall pair
+            near &= ~is_wall
+            near[i] = True
+        expected = set(np.flatnonzero(near))
         row = slice(nb.indptr[i], nb.indptr[i + 1])
         got = nb.nbr[row]
         assert set(got.tolist()) == expected
