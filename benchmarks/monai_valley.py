@@ -1,0 +1,126 @@
+"""Monai Valley in 3-D against the laboratory: gauges 5, 7, 9 and the run-up near (5.1575, 1.88).
+
+    /work/venv/bin/python benchmarks/monai_valley.py [--dx 0.05] [--duration 25]
+        [--result DIR] [--out runs/monai_valley.json] [--plot docs/images/monai_gauges.png]
+
+Runs examples/monai_valley_wave.json (the laboratory input wave at x = 0 through the inflow
+effect, reflective walls elsewhere, open top; watchdog on) at the given spacing, or with
+--result analyses a finished run's directory instead. Needs the terrain STL
+(`runup terrain monai`). Prints and writes per channel the peak amplitude and time against
+the record and the RMS over 10-25 s (engine.validation.monai), the run-up, the wall time and
+the watchdog's rollbacks; plots the three channels against the record.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.append(str(ROOT))  # after PYTHONPATH, so another checkout can be measured
+
+import engine  # noqa: E402
+from engine.validation import monai  # noqa: E402
+
+SCENE = ROOT / "examples" / "monai_valley_wave.json"
+VALIDATION = ROOT.parent / "shared" / "validation"
+
+
+def run(dx: float, duration: float) -> tuple[Path, float, dict]:
+    scene = json.loads(SCENE.read_text())
+    scene.update(dx=dx, duration=duration)
+    scene["outputs"] = {"frames": [0.0, duration], "images": False}
+    out = Path(tempfile.mkdtemp(prefix="runup-monai-"))
+    tic = time.perf_counter()
+    result = engine.run(scene, out, base_dir=ROOT)
+    return out, time.perf_counter() - tic, result.report
+
+
+def analyse(result_dir: Path) -> dict:
+    h5 = result_dir / "result.h5"
+    t_obs, observed = monai.measured_gauges(VALIDATION)
+    with h5py.File(h5, "r") as f:
+        g = f["effects/gauges"]
+        t_run, eta_run = g["time"][()], g["eta"][()]
+        scene = json.loads(f.attrs["scene"])
+    names = [point["name"] for point in scene["effects"]["gauges"]["points"]]
+    channels = {name: monai.gauge_errors(t_run, eta_run[:, names.index(name)], t_obs,
+                                         observed[name]) for name in monai.CHANNELS}
+    report = json.loads((result_dir / "report.json").read_text())
+    observed_runup = monai.observed_runup(VALIDATION)[0]["runup"]
+    return {"dx": scene["dx"], "channels": channels, "runup": monai.runup_near(h5),
+            "runup_observed": [min(observed_runup), max(observed_runup)],
+            "simulated_s": report["simulated_s"], "steps": report["steps"],
+            "fluid": report["particles"]["fluid"],
+            "rollbacks": report["watchdog"]["rollbacks"], "max_speed": report["max_speed"],
+            "series": {"t": t_run.tolist(),
+                       **{n: eta_run[:, names.index(n)].tolist() for n in monai.CHANNELS}}}
+
+
+def plot(summary: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t_obs, observed = monai.measured_gauges(VALIDATION)
+    fig, axes = plt.subplots(3, 1, figsize=(7, 7), sharex=True)
+    for ax, name in zip(axes, monai.CHANNELS, strict=True):
+        keep = t_obs <= 25.0
+        ax.plot(t_obs[keep], 100 * observed[name][keep], "k-", lw=1, label="laboratory")
+        ax.plot(summary["series"]["t"], 100 * np.asarray(summary["series"][name]), "C0-",
+                lw=1.2, label=f"Runup dx = {summary['dx']} m")
+        e = summary["channels"][name]
+        ax.set_title(f"{name}: peak {100 * e['peak_run']:.2f} cm vs {100 * e['peak_obs']:.2f} "
+                     f"cm, at {e['peak_time_run']:.2f} s vs {e['peak_time_obs']:.2f} s, "
+                     f"RMS {100 * e['rms']:.2f} cm", fontsize=9)
+        ax.set_ylabel("eta (cm)")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    axes[-1].set_xlabel("t (s)")
+    axes[-1].set_xlim(0, 25)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--dx", type=float, default=0.05)
+    ap.add_argument("--duration", type=float, default=25.0)
+    ap.add_argument("--result", type=Path, help="analyse this finished run instead of running")
+    ap.add_argument("--out", type=Path, default=ROOT / "runs" / "monai_valley.json")
+    ap.add_argument("--plot", type=Path, default=ROOT / "runs" / "monai_gauges.png")
+    args = ap.parse_args(argv)
+    wall = None
+    if args.result is None:
+        args.result, wall, _ = run(args.dx, args.duration)
+    summary = analyse(args.result)
+    summary["wall_s"] = wall if wall is not None else json.loads(
+        (args.result / "report.json").read_text()).get("wall_s")
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(summary, indent=1))
+    plot(summary, args.plot)
+    print(f"dx {summary['dx']} m, {summary['fluid']} fluid, {summary['steps']} steps, "
+          f"{summary['simulated_s']:.2f} s simulated, wall {summary['wall_s']} s, "
+          f"rollbacks {summary['rollbacks']}, max speed {summary['max_speed']:.2f} m/s")
+    for name, e in summary["channels"].items():
+        print(f"  {name}: peak {100 * e['peak_run']:.2f} cm (lab {100 * e['peak_obs']:.2f}, "
+              f"{100 * e['peak_error']:+.0f} %), at {e['peak_time_run']:.2f} s (lab "
+              f"{e['peak_time_obs']:.2f}, {e['peak_time_error']:+.2f} s), RMS 10-"
+              f"{e['window_end']:.0f} s {100 * e['rms']:.2f} cm")
+    r = summary["runup"]
+    print(f"  run-up near {monai.RUNUP_POINT}: {r['runup']:.3f} m (grid cell {r['cell']} m; "
+          f"observed {summary['runup_observed'][0]}-{summary['runup_observed'][1]} m)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
