@@ -12,8 +12,10 @@ weighted mean of the columns' beds, eta = bed + D. A column's bed is the top fac
 highest solid lattice site inside the domain (the domain floor where there is none): the voxel
 ground of a terrain (within dx/2 of the STL height, the ground the particles stand on), or the
 top of an obstacle or structure (after a levee breach, the breached ground). A gauge with no wet
-column reads depth 0, eta = bed, velocity 0. The velocity is the kernel-weighted mean of the
-water's horizontal velocities over the column (a volume average, so depth-averaged).
+column reads depth 0, eta = bed, velocity 0; one whose wet columns carry under a quarter of
+the weight (a splash) divides by that quarter instead (SPARSE_SHARE). The velocity is the
+kernel-weighted mean of the water's horizontal velocities over the column (a volume average,
+so depth-averaged).
 
 Limitations: under an overhang (a bridge deck, a box that does not reach the ground) the bed
 is the overhang's top, so place gauges in the open; eta is smoothed over the support 3h; the
@@ -52,6 +54,11 @@ if TYPE_CHECKING:
     from engine.simulation import Simulation
 
 FIELDS = ("eta", "depth", "velocity")
+# Water whose wet columns carry less than this share of the gauge's column weight is read as
+# spread over that share: a lone particle near the rim of the support sits in a column whose
+# centre has almost no weight, and dividing by that read a splash over Monai's dry gauges at
+# dx 0.05 m as 1.8e5 m of water. A quarter bounds a lone particle's reading to about dx.
+SPARSE_SHARE = 0.25
 
 
 @nb.njit(cache=True, parallel=True)
@@ -150,7 +157,8 @@ class Gauges(Effect):
         norm = wet_w.sum(axis=1)
         wet = norm > 0
         safe = np.where(wet, norm, 1.0)
-        depth = np.where(wet, sim.volume * s / safe, 0.0)
+        spread = np.maximum(norm, SPARSE_SHARE * self.weights.sum(axis=1))
+        depth = np.where(wet, sim.volume * s / spread, 0.0)
         bed_dry = (self.weights * bed_c).sum(axis=1) / self.weights.sum(axis=1)
         bed = np.where(wet, (wet_w * bed_c).sum(axis=1) / safe, bed_dry)
         velocity = np.where((s > 0)[:, None], su / np.where(s > 0, s, 1.0)[:, None], 0.0)

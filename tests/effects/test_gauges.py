@@ -106,3 +106,24 @@ def test_gauges_follow_a_dam_break() -> None:
     enter, leave = (seen[0] for seen in marks.values())
     assert enter - 0.05 < arrival < leave
     assert np.all(u[T > arrival + 0.1, 1] > 0.5)
+
+
+def test_a_lone_particle_near_the_rim_reads_at_most_a_spacing() -> None:
+    # Dry gauge at x = 0.2024; one water particle (a splash) moved to x = 0.1899, 0.83 of the
+    # support from it, in the column whose centre (0.1875) is at 0.993 of the support and has
+    # almost no weight: dividing by the wet columns alone read this as 4.9e4 m of water (and
+    # Monai's splashes as 1.8e5 m); engine.effects.gauges.SPARSE_SHARE.
+    scene = Scene.model_validate({
+        "version": 1, "name": "gauge-splash", "dimensions": 2,
+        "domain": {"min": [0, 0], "max": [0.3, 0.1]},
+        "fluid": {"boxes": [{"min": [0, 0], "max": [0.1, 0.05]}]},
+        "dx": 0.005, "duration": 1.0, "alpha": 0.0, "outputs": {"frames": [], "images": False},
+        "effects": {"gauges": {"points": [{"name": "dry", "at": [0.2024]}]}},
+    })
+    sim = simulate(scene)
+    gauges = effect(sim, "gauges")
+    assert gauges.read(sim)[1][0] == 0.0
+    lone = np.flatnonzero(sim.state.kind == FLUID)[0]
+    sim.state.position[lone] = [0.1899, 0.5 * scene.dx]
+    depth = gauges.read(sim)[1][0]
+    assert 0.0 < depth <= scene.dx
