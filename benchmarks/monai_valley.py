@@ -36,10 +36,11 @@ VALIDATION = ROOT.parent / "shared" / "validation"
 def run(dx: float, duration: float) -> tuple[Path, float, dict]:
     scene = json.loads(SCENE.read_text())
     scene.update(dx=dx, duration=duration)
+    scene["terrain"]["stl"] = str(ROOT / scene["terrain"]["stl"])  # from any working directory
     scene["outputs"] = {"frames": [0.0, duration], "images": False}
     out = Path(tempfile.mkdtemp(prefix="runup-monai-"))
     tic = time.perf_counter()
-    result = engine.run(scene, out, base_dir=ROOT)
+    result = engine.run(scene, out)
     return out, time.perf_counter() - tic, result.report
 
 

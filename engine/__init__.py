@@ -8,6 +8,7 @@ Use it alone from Python:
 
 import hashlib
 import os
+import sys
 from pathlib import Path
 
 # An OpenMP runtime left to busy-wait made 2-thread runs ~25x slower on shared vCPUs; must be
@@ -16,8 +17,14 @@ os.environ.setdefault("OMP_WAIT_POLICY", "passive")
 # OpenBLAS's own thread pool (numpy's vector operations in the PPE's CG) next to Numba's made
 # every BLAS call wait for a vCPU: with one BLAS thread the PPE solve took 0.15 s instead of
 # 0.49 s a step (1e5 block) and 0.80 s instead of 2.10 s (3-D dam break), docs/performance.md.
-# Effective when the engine is imported before numpy (the CLI, the worker's job process).
+# The variable works when the engine is imported before numpy (the CLI, the worker's job
+# process); a program that loaded numpy first gets the limit through threadpoolctl (a script
+# importing numpy first ran Monai with a second OpenBLAS thread busy on the other vCPU).
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+if "numpy" in sys.modules and os.environ["OPENBLAS_NUM_THREADS"] == "1":
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(limits=1, user_api="blas")
 
 
 def _numba_cache_dir() -> str:
