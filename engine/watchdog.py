@@ -80,6 +80,5 @@ class Watchdog:
         sim.state = copy.deepcopy(state)
         sim.dt_scale *= 0.5
         sim.rebuild()
-        sim.solver.invalidate()  # built on the matrix of a state that blew up
         self._clean = 0
         return False

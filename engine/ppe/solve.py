@@ -2,13 +2,9 @@
 
 - "amg": conjugate gradients preconditioned by a pyamg smoothed-aggregation V-cycle (Chebyshev
   smoothing, see `_build`). The hierarchy is expensive to build, so it is kept across steps and
-  rebuilt only when it no longer converges within twice the iterations it needed right after
-  its setup (the matrix has drifted from the one it was built on), or on `invalidate`. When
-  the rows are re-ordered or some come and go (a re-ordering of the particles, an inflow
-  column), the caller passes each row's particle identity (`labels`) and the old hierarchy
-  is applied through that renumbering (`_Relabelled`); rows it has never seen are left to
-  the identity. Rebuilding at every re-ordering instead cost 0.1 s on two steps of three of
-  Monai at dx 0.05 m, where the inflow re-orders the particles that often.
+  rebuilt only when the particle ordering changes (`invalidate`) or when it no longer converges
+  within twice the iterations it needed right after its setup (the matrix has drifted from the
+  one it was built on).
 - "cg": conjugate gradients with a Jacobi (diagonal) preconditioner: no setup cost, more
   iterations; wins on small systems.
 - "auto": "cg" below `AUTO_AMG_THRESHOLD` unknowns, else "amg" (chosen by measurement, see
@@ -47,33 +43,30 @@ class PressureSolver:
         self.maxiter = maxiter
         self._hierarchy: pyamg.MultilevelSolver | None = None
         self._baseline_iterations: int | None = None
-        self._labels: np.ndarray | None = None  # the rows' identities at the hierarchy's setup
 
     def invalidate(self) -> None:
-        """Forget the AMG hierarchy (the next solve builds one)."""
+        """Forget the AMG hierarchy (the unknowns were renumbered or resized)."""
         self._hierarchy = None
         self._baseline_iterations = None
-        self._labels = None
 
     def method_for(self, n: int) -> str:
         if self.method != "auto":
             return self.method
         return "amg" if n >= AUTO_AMG_THRESHOLD else "cg"
 
-    def solve(self, matrix: sp.csr_matrix, rhs: np.ndarray, x0: np.ndarray,
-              labels: np.ndarray | None = None) -> tuple[np.ndarray, SolveStats]:
-        """labels: an identity per row, stable across re-orderings (None: rows never move)."""
+    def solve(self, matrix: sp.csr_matrix, rhs: np.ndarray, x0: np.ndarray) -> tuple[
+        np.ndarray, SolveStats
+    ]:
         method = self.method_for(matrix.shape[0])
         bnorm = float(np.linalg.norm(rhs))
         if bnorm == 0.0:
             return np.zeros_like(rhs), SolveStats(0, 0.0, False, method)
         setup = False
         if method == "amg":
-            if self._hierarchy is None or (
-                    labels is None and self._hierarchy.levels[0].A.shape != matrix.shape):
-                self._build(matrix, labels)
+            if self._hierarchy is None or self._hierarchy.levels[0].A.shape != matrix.shape:
+                self._build(matrix)
                 setup = True
-            preconditioner = self._amg_preconditioner(labels)
+            preconditioner = self._hierarchy.aspreconditioner(cycle="V")
         else:
             diag = matrix.diagonal()
             preconditioner = spla.LinearOperator(matrix.shape, matvec=lambda v: v / diag)
@@ -85,9 +78,9 @@ class PressureSolver:
             cap = min(self.maxiter, 2 * max(self._baseline_iterations or 1, 3))
         x, iterations, converged = self._cg(matrix, rhs, x0, preconditioner, cap)
         if method == "amg" and not converged and not setup:
-            self._build(matrix, labels)
+            self._build(matrix)
             setup = True
-            x, more, _ = self._cg(matrix, rhs, x, self._amg_preconditioner(labels),
+            x, more, _ = self._cg(matrix, rhs, x, self._hierarchy.aspreconditioner(cycle="V"),
                                   self.maxiter)
             iterations += more
         if setup:
@@ -95,14 +88,7 @@ class PressureSolver:
         residual = float(np.linalg.norm(rhs - matrix @ x)) / bnorm
         return x, SolveStats(iterations, residual, setup, method)
 
-    def _amg_preconditioner(self, labels: np.ndarray | None) -> spla.LinearOperator:
-        v_cycle = self._hierarchy.aspreconditioner(cycle="V")
-        if labels is None or (self._labels is not None and np.array_equal(labels, self._labels)):
-            return v_cycle
-        return _Relabelled(v_cycle, self._labels, labels)
-
-    def _build(self, matrix: sp.csr_matrix, labels: np.ndarray | None) -> None:
-        self._labels = None if labels is None else labels.copy()
+    def _build(self, matrix: sp.csr_matrix) -> None:
         ordered = matrix.sorted_indices()  # assemble() has dropped the zeros already
         # A degree-1 Chebyshev (one matvec) instead of pyamg's symmetric Gauss-Seidel (four
         # sweeps of ~2.5 matvecs each) and a coarse grid solved directly at the ~700 rows of
@@ -129,25 +115,3 @@ class PressureSolver:
             callback=tick,
         )
         return x, count[0], info == 0
-
-
-class _Relabelled(spla.LinearOperator):
-    """A preconditioner M built for rows labelled `old`, applied to rows labelled `new`:
-    S^T M S + (I - S^T S), S taking each new row to its old place; symmetric positive definite
-    when M is, so conjugate gradients may use it."""
-
-    def __init__(self, m: spla.LinearOperator, old: np.ndarray, new: np.ndarray) -> None:
-        super().__init__(dtype=np.float64, shape=(new.size, new.size))
-        by_label = np.argsort(old, kind="stable")
-        at = np.minimum(np.searchsorted(old[by_label], new), old.size - 1)
-        seen = old[by_label][at] == new
-        self._m, self._n_old = m, old.size
-        self._new, self._old = np.flatnonzero(seen), by_label[at[seen]]
-
-    def _matvec(self, v: np.ndarray) -> np.ndarray:
-        v = np.asarray(v).ravel()
-        w = np.zeros(self._n_old)
-        w[self._old] = v[self._new]
-        out = v.copy()
-        out[self._new] = np.asarray(self._m.matvec(w)).ravel()[self._old]
-        return out
