@@ -118,8 +118,10 @@ def main(argv: list[str] | None = None) -> int:
               f"{e['peak_time_obs']:.2f}, {e['peak_time_error']:+.2f} s), RMS 10-"
               f"{e['window_end']:.0f} s {100 * e['rms']:.2f} cm")
     r = summary["runup"]
-    print(f"  run-up near {monai.RUNUP_POINT}: {r['runup']:.3f} m (grid cell {r['cell']} m; "
-          f"observed {summary['runup_observed'][0]}-{summary['runup_observed'][1]} m)")
+    reached = "no wet cell" if r["runup"] is None else f"{r['runup']:.3f} m"
+    print(f"  run-up within {monai.RUNUP_RADIUS} m of {monai.RUNUP_POINT}: {reached} (grid "
+          f"cell {r['cell']:.3g} m; observed {summary['runup_observed'][0]}-"
+          f"{summary['runup_observed'][1]} m)")
     return 0
 
 

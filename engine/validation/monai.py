@@ -69,8 +69,9 @@ def gauge_errors(t_run: np.ndarray, eta_run: np.ndarray, t_obs: np.ndarray,
 
 
 def runup_near(result_h5: Path, point: tuple[float, float] = RUNUP_POINT,
-               radius: float = RUNUP_RADIUS) -> dict[str, float]:
-    """Highest wet ground within `radius` of `point` (see the module docstring)."""
+               radius: float = RUNUP_RADIUS) -> dict[str, float | None]:
+    """Highest wet ground within `radius` of `point` (see the module docstring); None when no
+    cell there was wet."""
     with h5py.File(result_h5, "r") as f:
         g = f["inundation"]
         depth, ground = g["max_depth"][()], g["terrain"][()]
@@ -80,7 +81,7 @@ def runup_near(result_h5: Path, point: tuple[float, float] = RUNUP_POINT,
     wet = near & np.isfinite(depth) & (depth > 0.0)
     cell = float(abs(x[1] - x[0])) if len(x) > 1 else float("nan")
     if not wet.any():
-        return {"runup": float("nan"), "cell": cell}
+        return {"runup": None, "cell": cell}
     k = np.argmax(np.where(wet, ground, -np.inf))
     return {"runup": float(ground.flat[k]), "x": float(xx.flat[k]), "y": float(yy.flat[k]),
             "cell": cell}

@@ -58,3 +58,5 @@ def test_runup_is_the_highest_wet_ground_near_the_point(tmp_path: Path) -> None:
     r = monai.runup_near(tmp_path / "result.h5")
     assert r["runup"] == pytest.approx(0.2 * 0.25)
     assert r["x"] == pytest.approx(5.15) and r["cell"] == pytest.approx(0.05)
+    assert monai.runup_near(tmp_path / "result.h5", point=(5.35, 1.65), radius=0.01) == {
+        "runup": None, "cell": pytest.approx(0.05)}
