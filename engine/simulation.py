@@ -52,7 +52,8 @@ DIAGNOSTICS = (
 # cases of benchmarks/stability_long.py, 0 / 0.2 / 0.5: 19 / 27 / 24 hold, 10 / 17 / 15 within
 # the suite's bounds.
 PACKED_ALPHA = 0.2
-# How far (in dx) fluid may move before the active walls are chosen again (engine.active): a
+# How far (in dx) fluid may move before the active walls are chosen again (engine.active; not
+# tuned: 1.5 keeps Monai at dx 0.05 m to 26k active walls of 71k, 3 dx would keep 47k): a
 # wider margin re-orders (and rebuilds the AMG hierarchy) less often but keeps more walls.
 ACTIVE_MARGIN = 1.5
 HOOKS = ("predict", "before_solve", "before_move", "after_move")
