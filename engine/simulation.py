@@ -53,7 +53,7 @@ DIAGNOSTICS = (
 # the suite's bounds.
 PACKED_ALPHA = 0.2
 # How far (in dx) fluid may move before the active walls are chosen again (engine.active; not
-# tuned: 1.5 keeps Monai at dx 0.05 m to 26k active walls of 71k, 3 dx would keep 47k): a
+# tuned: on Monai at dx 0.05 m with its old lid, 1.5 left 32k of 71k walls active, 3 47k): a
 # wider margin re-orders (and rebuilds the AMG hierarchy) less often but keeps more walls.
 ACTIVE_MARGIN = 1.5
 HOOKS = ("predict", "before_solve", "before_move", "after_move")
