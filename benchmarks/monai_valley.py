@@ -17,7 +17,6 @@ import argparse
 import json
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import h5py
@@ -33,15 +32,14 @@ SCENE = ROOT / "examples" / "monai_valley_wave.json"
 VALIDATION = ROOT.parent / "shared" / "validation"
 
 
-def run(dx: float, duration: float) -> tuple[Path, float, dict]:
+def run(dx: float, duration: float) -> Path:
     scene = json.loads(SCENE.read_text())
     scene.update(dx=dx, duration=duration)
     scene["terrain"]["stl"] = str(ROOT / scene["terrain"]["stl"])  # from any working directory
     scene["outputs"] = {"frames": [0.0, duration], "images": False}
     out = Path(tempfile.mkdtemp(prefix="runup-monai-"))
-    tic = time.perf_counter()
-    result = engine.run(scene, out)
-    return out, time.perf_counter() - tic, result.report
+    engine.run(scene, out)
+    return out
 
 
 def analyse(result_dir: Path) -> dict:
@@ -61,6 +59,7 @@ def analyse(result_dir: Path) -> dict:
             "simulated_s": report["simulated_s"], "steps": report["steps"],
             "fluid": report["particles"]["fluid"],
             "rollbacks": report["watchdog"]["rollbacks"], "max_speed": report["max_speed"],
+            "wall_s": report["wall_s"],
             "series": {"t": t_run.tolist(),
                        **{n: eta_run[:, names.index(n)].tolist() for n in monai.CHANNELS}}}
 
@@ -100,12 +99,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=ROOT / "runs" / "monai_valley.json")
     ap.add_argument("--plot", type=Path, default=ROOT / "runs" / "monai_gauges.png")
     args = ap.parse_args(argv)
-    wall = None
     if args.result is None:
-        args.result, wall, _ = run(args.dx, args.duration)
+        args.result = run(args.dx, args.duration)
     summary = analyse(args.result)
-    summary["wall_s"] = wall if wall is not None else json.loads(
-        (args.result / "report.json").read_text()).get("wall_s")
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(summary, indent=1))
     plot(summary, args.plot)
