@@ -92,10 +92,10 @@ def capture(scene_dict: dict, steps: int) -> dict:
     rebuilds = [0]
     solve, rebuild = sim.solver.solve, sim.rebuild
 
-    def keep(matrix, rhs, x0):  # noqa: ANN001, ANN202
-        systems.append((matrix, rhs.copy(), x0.copy()))
+    def keep(matrix, rhs, x0, fixed):  # noqa: ANN001, ANN202
+        systems.append((matrix, rhs.copy(), x0.copy(), fixed.copy()))
         del systems[:-2]
-        return solve(matrix, rhs, x0)
+        return solve(matrix, rhs, x0, fixed=fixed)
 
     def count_rebuild() -> None:
         rebuilds[0] += 1
@@ -124,9 +124,10 @@ def _timed(fn, reps: int):  # noqa: ANN001, ANN202
 def measure(cap: dict, reps: int) -> dict:
     from engine.ppe.solve import PressureSolver
 
-    (a_prev, _, _), (a, b, x0) = cap["systems"][-2], cap["systems"][-1]
+    (a_prev, _, _, _), (a, b, x0, fixed) = cap["systems"][-2], cap["systems"][-1]
     n = a.shape[0]
-    bnorm = float(np.linalg.norm(b))
+    bnorm = float(np.linalg.norm(b[~fixed]))  # as PressureSolver.solve measures it
+    atol = RTOL * bnorm
     row_nnz = np.diff(a.indptr)
     unknowns = int(np.count_nonzero(row_nnz > 1))
 
@@ -134,7 +135,7 @@ def measure(cap: dict, reps: int) -> dict:
         return float(np.linalg.norm(b - a @ x)) / bnorm
 
     cg = PressureSolver("cg", RTOL, MAXITER)
-    t_cg, (x_cg, st_cg) = _timed(lambda: cg.solve(a, b, x0), reps)
+    t_cg, (x_cg, st_cg) = _timed(lambda: cg.solve(a, b, x0, fixed=fixed), reps)
 
     amg = PressureSolver("amg", RTOL, MAXITER)
     setup_reps = reps if n < 50_000 else 1
@@ -142,10 +143,10 @@ def measure(cap: dict, reps: int) -> dict:
     reused_m = amg._hierarchy.aspreconditioner(cycle="V")
     levels = len(amg._hierarchy.levels)
     complexity = float(amg._hierarchy.operator_complexity())
-    t_reused, (x_r, it_r, _) = _timed(lambda: amg._cg(a, b, x0, reused_m, MAXITER), reps)
+    t_reused, (x_r, it_r, _) = _timed(lambda: amg._cg(a, b, x0, reused_m, MAXITER, atol), reps)
     amg._build(a)
     fresh_m = amg._hierarchy.aspreconditioner(cycle="V")
-    t_fresh_solve, (x_f, it_f, _) = _timed(lambda: amg._cg(a, b, x0, fresh_m, MAXITER),
+    t_fresh_solve, (x_f, it_f, _) = _timed(lambda: amg._cg(a, b, x0, fresh_m, MAXITER, atol),
                                            reps)
     matvec_t, _ = _timed(lambda: a @ b, 5)
     return {

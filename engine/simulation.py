@@ -271,7 +271,7 @@ class Simulation:
                                    self.rho_g, wet, self.volume, self.eta2)
             tic = _lap(phases, "ppe_assembly", tic)
             x0 = np.where(role == UNKNOWN, p, p_fixed)
-            p, stats = self.solver.solve(matrix, rhs, x0)
+            p, stats = self.solver.solve(matrix, rhs, x0, fixed=role != UNKNOWN)
             p[role == DIRICHLET] = p_fixed[role == DIRICHLET]
             p[role == WALL] = 0.0
             tic = _lap(phases, "ppe_solve", tic)

@@ -4,8 +4,13 @@ Rows follow the neighbour CSR list, so the matrix has its pattern (self included
 Morris weights c_ij >= 0 (engine.operators.laplacian_weight), for a fluid unknown i:
     A_ii = sum_{j fluid} c_ij,  A_ij = -c_ij (j an unknown),
     b_i = -s_i + sum_{j Dirichlet} c_ij p_j + sum_{w wall} c_iw (p_w - p_i) - rho0 g . m_i
-- Free-surface particles are Dirichlet with a given pressure p_j (identity row, value moved to
-  b), which keeps A symmetric.
+- Free-surface particles are Dirichlet with a given pressure p_j (a diagonal row, value moved
+  to b), which keeps A symmetric. A fixed row's diagonal is not 1 but the Laplacian diagonal
+  the particle would have as an unknown (its weight sum over fluid neighbours; walls, lone
+  particles: the median unknown diagonal): particles change between surface and interior from
+  one step to the next, and an AMG hierarchy built on rows of scale 1 next to rows of scale
+  ~1e3-1e4 preconditioned the next step's matrix so badly that a reused one needed 66-79 CG
+  iterations instead of 12-13 (22-27 with the rows scaled; docs/performance.md).
 - Wall particles are not unknowns: the pressure difference between a wall particle and the
   fluid particle looking at it is prescribed by the wall condition (engine.walls.mirror_jump),
   so the wall terms of the Laplacian are known and go to b.
@@ -35,6 +40,7 @@ def _system(pos, indptr, nbr, fij, role, source, p_fixed, rho_g, wet, volume, et
     n, dim = pos.shape
     data = np.zeros(indptr[n])
     rhs = np.zeros(n)
+    diag_pos = np.empty(n, dtype=np.int64)
     for i in nb.prange(n):
         diag_k = -1
         diag = 0.0
@@ -45,10 +51,14 @@ def _system(pos, indptr, nbr, fij, role, source, p_fixed, rho_g, wet, volume, et
             if j == i:
                 diag_k = k
                 continue
-            if role[i] != UNKNOWN:
+            if role[i] == WALL:
                 continue
             r2 = dist2(pos, i, j)
             c = laplacian_weight(fij[k], r2, volume, eta2)
+            if role[i] == DIRICHLET:
+                if role[j] != WALL:
+                    diag += c  # the diagonal it would have as an unknown
+                continue
             if role[j] == WALL:
                 if wet[j] == 0.0:
                     continue  # a dry wall counts as air
@@ -63,18 +73,18 @@ def _system(pos, indptr, nbr, fij, role, source, p_fixed, rho_g, wet, volume, et
                 data[k] = -c
             else:
                 extra += c * p_fixed[j]
-        if role[i] == UNKNOWN and diag == 0.0:
-            # No fluid neighbour at all (a lone particle among walls): p = 0, like a splash.
-            data[diag_k] = 1.0
-        elif role[i] == UNKNOWN:
+        diag_pos[i] = diag_k
+        if role[i] == UNKNOWN and diag > 0.0:
             data[diag_k] = diag
             for a in range(dim):
                 extra -= rho_g[a] * moment[a]
             rhs[i] = -source[i] + extra
-        else:
-            data[diag_k] = 1.0
-            rhs[i] = p_fixed[i]
-    return data, rhs
+        elif role[i] == DIRICHLET:
+            data[diag_k] = diag  # 0 without fluid neighbours: assemble() gives it a scale
+            rhs[i] = diag * p_fixed[i]
+        # else a wall row, or an unknown with no fluid neighbour at all (a lone particle among
+        # walls: p = 0, like a splash): diagonal and rhs left 0 for assemble() to fill
+    return data, rhs, diag_pos
 
 
 def assemble(
@@ -91,10 +101,18 @@ def assemble(
     eta2: float,
 ) -> tuple[sp.csr_matrix, np.ndarray]:
     """A (CSR, symmetric positive definite when every connected body of fluid touches a free
-    surface) and b for the PPE with the given source s_i. p_fixed holds the Dirichlet values
-    (read where role == DIRICHLET)."""
+    surface) and b for the PPE with the given source s_i. p_fixed holds the values of the
+    fixed (DIRICHLET and WALL) rows, whose solution is exactly p_fixed there."""
     n = pos.shape[0]
-    data, rhs = _system(pos, indptr, nbr, fij, role, source, p_fixed, rho_g, wet, volume, eta2)
+    data, rhs, diag_pos = _system(pos, indptr, nbr, fij, role, source, p_fixed, rho_g, wet,
+                                  volume, eta2)
+    diag = data[diag_pos]
+    unset = diag == 0.0
+    if np.any(unset):
+        unknown = diag[(role == UNKNOWN) & ~unset]
+        scale = float(np.median(unknown)) if len(unknown) else 1.0
+        data[diag_pos[unset]] = scale
+        rhs[unset] = scale * np.where(role[unset] == UNKNOWN, 0.0, p_fixed[unset])
     # Copies of the pattern: eliminate_zeros works in place and the neighbour list that
     # shares it is still needed by the step.
     matrix = sp.csr_matrix((data, nbr.copy(), indptr.copy()), shape=(n, n))

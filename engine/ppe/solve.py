@@ -1,10 +1,13 @@
 """Solvers for the PPE system A p = b (A symmetric positive definite).
 
 - "amg": conjugate gradients preconditioned by a pyamg smoothed-aggregation V-cycle (Chebyshev
-  smoothing, see `_build`). The hierarchy is expensive to build, so it is kept across steps and
-  rebuilt only when the particle ordering changes (`invalidate`) or when it no longer converges
-  within twice the iterations it needed right after its setup (the matrix has drifted from the
-  one it was built on).
+  smoothing, see `_build`). The hierarchy is expensive to build, so it is kept across steps
+  while it pays: it is rebuilt when the particle ordering changes (`invalidate`), before a
+  solve once the last solve cost more iterations than the hierarchy's mean cost per solve so
+  far (its setup counted as `SETUP_ITERATIONS`), and within a solve that has not converged
+  after the iterations a fresh hierarchy would have needed plus its setup (the matrix has
+  drifted from the one it was built on). Counted in iterations, not seconds, so that a run's
+  results do not depend on the machine's load.
 - "cg": conjugate gradients with a Jacobi (diagonal) preconditioner: no setup cost, more
   iterations; wins on small systems.
 - "auto": "cg" below `AUTO_AMG_THRESHOLD` unknowns, else "amg" (chosen by measurement, see
@@ -23,6 +26,10 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 AUTO_AMG_THRESHOLD = 5_000
+# The setup of a hierarchy in CG iterations of its solve: 42 on a 3-D dam-break system of
+# 4.9e4 rows (0.82 s against 19.6 ms an iteration), 2-D and larger systems more
+# (docs/performance.md); the lower figure makes rebuilds a little too frequent, not rare.
+SETUP_ITERATIONS = 40
 SMOOTHER = ("chebyshev", {"degree": 1})
 
 
@@ -42,51 +49,73 @@ class PressureSolver:
         self.rtol = rtol
         self.maxiter = maxiter
         self._hierarchy: pyamg.MultilevelSolver | None = None
-        self._baseline_iterations: int | None = None
+        self._baseline_iterations = 0  # of the solve right after the setup
+        self._cost = 0  # iterations spent with this hierarchy, its setup included
+        self._solves = 0  # with this hierarchy
+        self._last = 0  # iterations of the last solve
 
     def invalidate(self) -> None:
         """Forget the AMG hierarchy (the unknowns were renumbered or resized)."""
         self._hierarchy = None
-        self._baseline_iterations = None
 
     def method_for(self, n: int) -> str:
         if self.method != "auto":
             return self.method
         return "amg" if n >= AUTO_AMG_THRESHOLD else "cg"
 
-    def solve(self, matrix: sp.csr_matrix, rhs: np.ndarray, x0: np.ndarray) -> tuple[
-        np.ndarray, SolveStats
-    ]:
+    def solve(self, matrix: sp.csr_matrix, rhs: np.ndarray, x0: np.ndarray,
+              fixed: np.ndarray | None = None) -> tuple[np.ndarray, SolveStats]:
+        """Solve A p = b from x0. `fixed` marks rows that only prescribe a value (scaled
+        diagonal rows, engine.ppe.assemble): they are left out of ||b|| so that their scale
+        does not loosen the tolerance on the equations."""
         method = self.method_for(matrix.shape[0])
-        bnorm = float(np.linalg.norm(rhs))
+        bnorm = float(np.linalg.norm(rhs if fixed is None else rhs[~fixed]))
+        if bnorm == 0.0:
+            bnorm = float(np.linalg.norm(rhs))
         if bnorm == 0.0:
             return np.zeros_like(rhs), SolveStats(0, 0.0, False, method)
-        setup = False
+        atol = self.rtol * bnorm
         if method == "amg":
-            if self._hierarchy is None or self._hierarchy.levels[0].A.shape != matrix.shape:
-                self._build(matrix)
-                setup = True
-            preconditioner = self._hierarchy.aspreconditioner(cycle="V")
+            x, iterations, setup = self._amg(matrix, rhs, x0, atol)
         else:
             diag = matrix.diagonal()
-            preconditioner = spla.LinearOperator(matrix.shape, matvec=lambda v: v / diag)
-        # A reused hierarchy gets twice the iterations it needed when it was built; if that is
-        # not enough it has gone stale, and it is rebuilt and the solve continues from there
-        # (waiting for a full solve with a stale one cost 15 s on a 1.2e5 dam-break step).
-        cap = self.maxiter
-        if method == "amg" and not setup:
-            cap = min(self.maxiter, 2 * max(self._baseline_iterations or 1, 3))
-        x, iterations, converged = self._cg(matrix, rhs, x0, preconditioner, cap)
-        if method == "amg" and not converged and not setup:
-            self._build(matrix)
-            setup = True
-            x, more, _ = self._cg(matrix, rhs, x, self._hierarchy.aspreconditioner(cycle="V"),
-                                  self.maxiter)
-            iterations += more
-        if setup:
-            self._baseline_iterations = iterations
+            jacobi = spla.LinearOperator(matrix.shape, matvec=lambda v: v / diag)
+            x, iterations, _ = self._cg(matrix, rhs, x0, jacobi, self.maxiter, atol)
+            setup = False
         residual = float(np.linalg.norm(rhs - matrix @ x)) / bnorm
         return x, SolveStats(iterations, residual, setup, method)
+
+    def _amg(self, matrix: sp.csr_matrix, rhs: np.ndarray, x0: np.ndarray,
+             atol: float) -> tuple[np.ndarray, int, bool]:
+        stale = self._solves > 0 and self._last > self._cost / self._solves
+        if (self._hierarchy is None or stale
+                or self._hierarchy.levels[0].A.shape != matrix.shape):
+            x, iterations = self._fresh(matrix, rhs, x0, atol)
+            return x, iterations, True
+        # Past the iterations of a fresh hierarchy plus its setup, rebuilding would have been
+        # cheaper: rebuild and go on from there (waiting for a full solve with a stale one cost
+        # 15 s on a 1.2e5 dam-break step).
+        cap = min(self.maxiter, self._baseline_iterations + SETUP_ITERATIONS)
+        x, iterations, converged = self._cg(matrix, rhs, x0,
+                                            self._hierarchy.aspreconditioner(cycle="V"), cap,
+                                            atol)
+        if not converged:
+            x, more = self._fresh(matrix, rhs, x, atol)
+            return x, iterations + more, True
+        self._last = iterations
+        self._cost += iterations
+        self._solves += 1
+        return x, iterations, False
+
+    def _fresh(self, matrix: sp.csr_matrix, rhs: np.ndarray, x0: np.ndarray,
+               atol: float) -> tuple[np.ndarray, int]:
+        self._build(matrix)
+        x, iterations, _ = self._cg(matrix, rhs, x0, self._hierarchy.aspreconditioner(
+            cycle="V"), self.maxiter, atol)
+        self._baseline_iterations = self._last = iterations
+        self._cost = SETUP_ITERATIONS + iterations
+        self._solves = 1
+        return x, iterations
 
     def _build(self, matrix: sp.csr_matrix) -> None:
         ordered = matrix.sorted_indices()  # assemble() has dropped the zeros already
@@ -98,7 +127,8 @@ class PressureSolver:
             postsmoother=SMOOTHER,
         )
 
-    def _cg(self, matrix, rhs, x0, preconditioner, maxiter) -> tuple[np.ndarray, int, bool]:
+    def _cg(self, matrix, rhs, x0, preconditioner, maxiter, atol) -> tuple[np.ndarray, int,
+                                                                          bool]:
         count = [0]
 
         def tick(_xk: np.ndarray) -> None:
@@ -108,8 +138,8 @@ class PressureSolver:
             matrix,
             rhs,
             x0=x0,
-            rtol=self.rtol,
-            atol=0.0,
+            rtol=0.0,
+            atol=atol,
             maxiter=maxiter,
             M=preconditioner,
             callback=tick,

@@ -1,0 +1,93 @@
+"""The PPE system's fixed rows and the AMG hierarchy's reuse across steps."""
+
+import numpy as np
+
+from engine.ppe.assemble import DIRICHLET, UNKNOWN, assemble
+from engine.ppe.solve import SETUP_ITERATIONS, PressureSolver
+
+from .test_operators import setup
+
+
+def poisson(band: int, n: int = 80):
+    """p = x^2 + y^2 on a square lattice, lap p = 4, Dirichlet on a border three spacings
+    wide and on a band `band` spacings deep under the top (a free surface)."""
+    pos, nb, vol, h, inner = setup(2, n=n)
+    exact = np.sum(pos**2, axis=1)
+    top = pos[:, 1].max()
+    role = np.where(inner & (pos[:, 1] < top - band * 0.01), UNKNOWN, DIRICHLET).astype(np.int8)
+    matrix, rhs = assemble(pos, nb.indptr, nb.nbr, nb.fij, np.full(len(pos), 4.0), role, exact,
+                           np.zeros(2), np.zeros(len(pos), bool), vol, 0.01 * h * h)
+    return matrix, rhs, role, exact
+
+
+def test_fixed_rows_have_the_diagonal_of_an_unknown_and_keep_their_value() -> None:
+    matrix, rhs, role, exact = poisson(band=3, n=30)
+    everywhere, _, _, _ = poisson(band=-100, n=30)  # no top band: the interior unknown
+    fixed = role == DIRICHLET
+    interior = ~fixed & (everywhere.diagonal() > 0)
+    # An unknown row's diagonal sums its weights over its fluid neighbours; a fixed row gets the
+    # same sum, so its scale does not jump when it turns into an unknown.
+    lattice_sum = everywhere.diagonal()[interior].max()
+    assert np.all(matrix.diagonal()[fixed] > 0.2 * lattice_sum)
+    assert np.all(matrix.diagonal()[fixed] <= lattice_sum * (1 + 1e-12))
+    assert matrix[fixed][:, ~fixed].nnz == 0  # still symmetric: no coupling out of a fixed row
+    p, stats = PressureSolver("amg", rtol=1e-10).solve(matrix, rhs, np.zeros(len(rhs)),
+                                                        fixed=fixed)
+    np.testing.assert_allclose(p[fixed], exact[fixed], rtol=1e-12)
+    assert stats.residual < 1e-10
+
+
+def test_a_hierarchy_stays_good_when_the_surface_moves_a_layer() -> None:
+    # The free surface moves from one step to the next, so particles change between fixed
+    # and unknown rows under a kept hierarchy. With fixed rows of scale 1 beside Laplacian
+    # rows of scale ~1e4 the kept one needed 96 iterations here where a fresh one needed 25
+    # (66-79 against 12-13 on a 3-D dam break); with the fixed rows at the Laplacian's scale,
+    # 27 against 15.
+    before, _, _, _ = poisson(band=3)
+    after, rhs, role, _ = poisson(band=4)
+    fixed = role != UNKNOWN
+    kept = PressureSolver("amg", rtol=1e-8)
+    kept._build(before)
+    fresh = PressureSolver("amg", rtol=1e-8)
+    atol = 1e-8 * np.linalg.norm(rhs[~fixed])
+    _, kept_iterations, ok = kept._cg(after, rhs, np.zeros(len(rhs)),
+                                      kept._hierarchy.aspreconditioner(cycle="V"), 500, atol)
+    _, stats = fresh.solve(after, rhs, np.zeros(len(rhs)), fixed=fixed)
+    assert ok and stats.setup
+    assert kept_iterations <= 2 * stats.iterations
+
+
+def test_the_hierarchy_is_kept_while_it_pays_and_rebuilt_when_not() -> None:
+    matrix, rhs, role, _ = poisson(band=3)
+    fixed = role != UNKNOWN
+    solver = PressureSolver("amg", rtol=1e-8)
+    x0 = np.zeros(len(rhs))
+    first = solver.solve(matrix, rhs, x0, fixed=fixed)[1]
+    again = solver.solve(matrix, rhs, x0, fixed=fixed)[1]
+    assert first.setup and not again.setup
+    assert again.iterations == first.iterations
+    # A matrix the hierarchy does not fit (the right-hand half scaled by 1e3): the kept
+    # hierarchy is given the fresh count plus the setup's worth, then rebuilt in the solve.
+    scale = np.where(np.arange(len(rhs)) % 80 >= 40, 1e3, 1.0)
+    skewed = (matrix.multiply(np.sqrt(scale)[:, None]).multiply(np.sqrt(scale)[None, :])).tocsr()
+    stale = solver.solve(skewed, rhs, x0, fixed=fixed)[1]
+    assert stale.setup and stale.residual < 1e-8
+    assert stale.iterations > first.iterations + SETUP_ITERATIONS
+
+
+def test_a_kept_hierarchy_is_rebuilt_once_a_solve_costs_more_than_its_mean() -> None:
+    # The surface sinks a layer a step: the kept hierarchy needs more iterations each time.
+    # It is kept while its last solve costs no more than its mean per solve (setup counted as
+    # SETUP_ITERATIONS), and rebuilt before the solve that follows one that cost more.
+    solver = PressureSolver("amg", rtol=1e-8)
+    history = []
+    for band in [3, 4, 5, 6, 8, 10]:
+        matrix, rhs, role, _ = poisson(band)
+        stats = solver.solve(matrix, rhs, np.zeros(len(rhs)), fixed=role != UNKNOWN)[1]
+        history.append((stats.iterations, stats.setup))
+    setups = [setup for _, setup in history]
+    assert setups == [True, False, False, False, False, True]
+    iterations = [it for it, _ in history]
+    mean_before_last = (SETUP_ITERATIONS + sum(iterations[:5])) / 5
+    assert iterations[4] > mean_before_last  # what made the last solve rebuild
+    assert iterations[3] <= (SETUP_ITERATIONS + sum(iterations[:4])) / 4
