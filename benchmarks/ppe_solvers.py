@@ -92,10 +92,10 @@ def capture(scene_dict: dict, steps: int) -> dict:
     rebuilds = [0]
     solve, rebuild = sim.solver.solve, sim.rebuild
 
-    def keep(matrix, rhs, x0, fixed):  # noqa: ANN001, ANN202
+    def keep(matrix, rhs, x0, fixed, labels):  # noqa: ANN001, ANN202
         systems.append((matrix, rhs.copy(), x0.copy(), fixed.copy()))
         del systems[:-2]
-        return solve(matrix, rhs, x0, fixed=fixed)
+        return solve(matrix, rhs, x0, fixed=fixed, labels=labels)
 
     def count_rebuild() -> None:
         rebuilds[0] += 1

@@ -173,7 +173,10 @@ def run(
         if step % watchdog.every == 0 and not at_checkpoint:
             snapshot()
         if at_checkpoint:
-            sim.rebuild()  # the resumed run starts from a re-ordered state: do the same here
+            # The resumed run starts from a re-ordered state and a new AMG hierarchy: do the
+            # same here, so that both take the same steps.
+            sim.rebuild()
+            sim.solver.invalidate()
             meta.update(frames_done=frames_done, phases=dict(phases), dt_scale=sim.dt_scale,
                         time=sim.state.time, step=step,
                         wall_before=meta["wall_before"] + time.perf_counter() - wall0)

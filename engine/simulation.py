@@ -192,7 +192,6 @@ class Simulation:
         st.permute(order)
         self.n_active = int(np.count_nonzero(is_active))
         self._anchor = st.position[: self.n_active].copy()
-        self.solver.invalidate()
 
     def _needs_rebuild(self, pos: np.ndarray, is_fluid: np.ndarray) -> bool:
         return (self._anchor.shape != pos.shape
@@ -271,7 +270,8 @@ class Simulation:
                                    self.rho_g, wet, self.volume, self.eta2)
             tic = _lap(phases, "ppe_assembly", tic)
             x0 = np.where(role == UNKNOWN, p, p_fixed)
-            p, stats = self.solver.solve(matrix, rhs, x0, fixed=role != UNKNOWN)
+            p, stats = self.solver.solve(matrix, rhs, x0, fixed=role != UNKNOWN,
+                                         labels=st.ident[:n])
             p[role == DIRICHLET] = p_fixed[role == DIRICHLET]
             p[role == WALL] = 0.0
             tic = _lap(phases, "ppe_solve", tic)

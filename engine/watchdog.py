@@ -80,5 +80,6 @@ class Watchdog:
         sim.state = copy.deepcopy(state)
         sim.dt_scale *= 0.5
         sim.rebuild()
+        sim.solver.invalidate()  # built for a state that is gone
         self._clean = 0
         return False

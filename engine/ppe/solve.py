@@ -7,7 +7,10 @@
   far (its setup counted as `SETUP_ITERATIONS`), and within a solve that has not converged
   after the iterations a fresh hierarchy would have needed plus its setup (the matrix has
   drifted from the one it was built on). Counted in iterations, not seconds, so that a run's
-  results do not depend on the machine's load.
+  results do not depend on the machine's load. When the rows are re-ordered or some come and
+  go (the particles re-ordered by cell, the active set changed, an inflow column), the caller
+  passes each row's particle identity (`labels`) and the kept hierarchy is applied through
+  that renumbering (`_Relabelled`); rows it has never seen get the Jacobi step.
 - "cg": conjugate gradients with a Jacobi (diagonal) preconditioner: no setup cost, more
   iterations; wins on small systems.
 - "auto": "cg" below `AUTO_AMG_THRESHOLD` unknowns, else "amg" (chosen by measurement, see
@@ -53,9 +56,10 @@ class PressureSolver:
         self._cost = 0  # iterations spent with this hierarchy, its setup included
         self._solves = 0  # with this hierarchy
         self._last = 0  # iterations of the last solve
+        self._labels: np.ndarray | None = None  # the rows' identities at the setup
 
     def invalidate(self) -> None:
-        """Forget the AMG hierarchy (the unknowns were renumbered or resized)."""
+        """Forget the AMG hierarchy (the next AMG solve builds one)."""
         self._hierarchy = None
 
     def method_for(self, n: int) -> str:
@@ -64,10 +68,12 @@ class PressureSolver:
         return "amg" if n >= AUTO_AMG_THRESHOLD else "cg"
 
     def solve(self, matrix: sp.csr_matrix, rhs: np.ndarray, x0: np.ndarray,
-              fixed: np.ndarray | None = None) -> tuple[np.ndarray, SolveStats]:
+              fixed: np.ndarray | None = None,
+              labels: np.ndarray | None = None) -> tuple[np.ndarray, SolveStats]:
         """Solve A p = b from x0. `fixed` marks rows that only prescribe a value (scaled
         diagonal rows, engine.ppe.assemble): they are left out of ||b|| so that their scale
-        does not loosen the tolerance on the equations."""
+        does not loosen the tolerance on the equations. `labels`: an identity per row, stable
+        across re-orderings (None: the rows never move; a change of size then rebuilds)."""
         method = self.method_for(matrix.shape[0])
         bnorm = float(np.linalg.norm(rhs if fixed is None else rhs[~fixed]))
         if bnorm == 0.0:
@@ -76,7 +82,7 @@ class PressureSolver:
             return np.zeros_like(rhs), SolveStats(0, 0.0, False, method)
         atol = self.rtol * bnorm
         if method == "amg":
-            x, iterations, setup = self._amg(matrix, rhs, x0, atol)
+            x, iterations, setup = self._amg(matrix, rhs, x0, atol, labels)
         else:
             diag = matrix.diagonal()
             jacobi = spla.LinearOperator(matrix.shape, matvec=lambda v: v / diag)
@@ -85,30 +91,36 @@ class PressureSolver:
         residual = float(np.linalg.norm(rhs - matrix @ x)) / bnorm
         return x, SolveStats(iterations, residual, setup, method)
 
-    def _amg(self, matrix: sp.csr_matrix, rhs: np.ndarray, x0: np.ndarray,
-             atol: float) -> tuple[np.ndarray, int, bool]:
+    def _amg(self, matrix: sp.csr_matrix, rhs: np.ndarray, x0: np.ndarray, atol: float,
+             labels: np.ndarray | None) -> tuple[np.ndarray, int, bool]:
         stale = self._solves > 0 and self._last > self._cost / self._solves
-        if (self._hierarchy is None or stale
-                or self._hierarchy.levels[0].A.shape != matrix.shape):
-            x, iterations = self._fresh(matrix, rhs, x0, atol)
+        if (self._hierarchy is None or stale or (
+                labels is None and self._hierarchy.levels[0].A.shape != matrix.shape)):
+            x, iterations = self._fresh(matrix, rhs, x0, atol, labels)
             return x, iterations, True
         # Past the iterations of a fresh hierarchy plus its setup, rebuilding would have been
         # cheaper: rebuild and go on from there (waiting for a full solve with a stale one cost
         # 15 s on a 1.2e5 dam-break step).
         cap = min(self.maxiter, self._baseline_iterations + SETUP_ITERATIONS)
-        x, iterations, converged = self._cg(matrix, rhs, x0,
-                                            self._hierarchy.aspreconditioner(cycle="V"), cap,
+        x, iterations, converged = self._cg(matrix, rhs, x0, self._kept(matrix, labels), cap,
                                             atol)
         if not converged:
-            x, more = self._fresh(matrix, rhs, x, atol)
+            x, more = self._fresh(matrix, rhs, x, atol, labels)
             return x, iterations + more, True
         self._last = iterations
         self._cost += iterations
         self._solves += 1
         return x, iterations, False
 
-    def _fresh(self, matrix: sp.csr_matrix, rhs: np.ndarray, x0: np.ndarray,
-               atol: float) -> tuple[np.ndarray, int]:
+    def _kept(self, matrix: sp.csr_matrix, labels: np.ndarray | None) -> spla.LinearOperator:
+        v_cycle = self._hierarchy.aspreconditioner(cycle="V")
+        if labels is None or np.array_equal(labels, self._labels):
+            return v_cycle
+        return _Relabelled(v_cycle, self._labels, labels, matrix.diagonal())
+
+    def _fresh(self, matrix: sp.csr_matrix, rhs: np.ndarray, x0: np.ndarray, atol: float,
+               labels: np.ndarray | None) -> tuple[np.ndarray, int]:
+        self._labels = None if labels is None else labels.copy()
         self._build(matrix)
         x, iterations, _ = self._cg(matrix, rhs, x0, self._hierarchy.aspreconditioner(
             cycle="V"), self.maxiter, atol)
@@ -145,3 +157,28 @@ class PressureSolver:
             callback=tick,
         )
         return x, count[0], info == 0
+
+
+class _Relabelled(spla.LinearOperator):
+    """A preconditioner M built for rows labelled `old`, applied to rows labelled `new`:
+    S^T M S + D^-1 (I - S^T S), S taking each new row to its old place and D the diagonal of
+    the new matrix on the rows M has not seen; symmetric positive definite when M is, so
+    conjugate gradients may use it."""
+
+    def __init__(self, m: spla.LinearOperator, old: np.ndarray, new: np.ndarray,
+                 diagonal: np.ndarray) -> None:
+        super().__init__(dtype=np.float64, shape=(new.size, new.size))
+        by_label = np.argsort(old, kind="stable")
+        at = np.minimum(np.searchsorted(old[by_label], new), old.size - 1)
+        seen = old[by_label][at] == new
+        self._m, self._n_old = m, old.size
+        self._new, self._old = np.flatnonzero(seen), by_label[at[seen]]
+        self._inverse_diagonal = np.where(seen, 0.0, 1.0 / diagonal)
+
+    def _matvec(self, v: np.ndarray) -> np.ndarray:
+        v = np.asarray(v).ravel()
+        w = np.zeros(self._n_old)
+        w[self._old] = v[self._new]
+        out = v * self._inverse_diagonal
+        out[self._new] = np.asarray(self._m.matvec(w)).ravel()[self._old]
+        return out

@@ -91,3 +91,28 @@ def test_a_kept_hierarchy_is_rebuilt_once_a_solve_costs_more_than_its_mean() -> 
     mean_before_last = (SETUP_ITERATIONS + sum(iterations[:5])) / 5
     assert iterations[4] > mean_before_last  # what made the last solve rebuild
     assert iterations[3] <= (SETUP_ITERATIONS + sum(iterations[:4])) / 4
+
+
+def test_a_kept_hierarchy_follows_the_rows_through_a_re_ordering() -> None:
+    # Particles are re-ordered by cell and the active set changes every few steps: the kept
+    # hierarchy is applied through the renumbering by particle identity, and rows it has not
+    # seen (walls that became active; here a fifth of the fixed rows, given new identities)
+    # get the Jacobi step, exact on a fixed row.
+    before, rhs_before, role_before, _ = poisson(band=3)
+    after, rhs, role, exact = poisson(band=4)
+    n = len(rhs)
+    solver = PressureSolver("amg", rtol=1e-8)
+    first = solver.solve(before, rhs_before, np.zeros(n), fixed=role_before != UNKNOWN,
+                         labels=np.arange(n))[1]
+    order = np.random.default_rng(1).permutation(n)
+    labels = order.copy()
+    fixed_rows = np.flatnonzero(role[order] != UNKNOWN)
+    labels[fixed_rows[::5]] += n  # not in the hierarchy
+    permuted = after[order][:, order]
+    p, stats = solver.solve(permuted, rhs[order], np.zeros(n), fixed=role[order] != UNKNOWN,
+                            labels=labels)
+    assert first.setup and not stats.setup
+    assert stats.residual < 1e-8
+    np.testing.assert_allclose(p, PressureSolver("amg", rtol=1e-12).solve(
+        after, rhs, np.zeros(n), fixed=role != UNKNOWN)[0][order], rtol=1e-5, atol=1e-8)
+    assert stats.iterations <= 2 * first.iterations
