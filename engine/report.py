@@ -52,6 +52,7 @@ def build_report(
         "cfl_violations": meta["cfl_violations"],
         "ppe": {"iterations": _stats(diagnostics["ppe_iterations"]),
                 "residual_max": max(diagnostics["ppe_residual"], default=0.0),
+                "setups": int(sum(diagnostics.get("ppe_setups", ()))),
                 "rtol": scene.solver.rtol},
         "density_error_max": max(diagnostics["density_error_max"], default=0.0),
         "max_speed": max(diagnostics["max_speed"], default=0.0),

@@ -39,6 +39,7 @@ DIAGNOSTICS = (
     "dt",
     "ppe_iterations",
     "ppe_residual",
+    "ppe_setups",  # AMG hierarchies built in the step (engine.ppe.solve)
     "density_error_max",
     "density_error_mean",
     "kinetic_energy",
@@ -264,6 +265,7 @@ class Simulation:
         p = st.pressure[:n].copy()
         # (A state with no pressure at all is a start from rest, also after a watchdog rollback
         # to t = 0: with p^n = 0 the first step's gradient would lift the surface.)
+        setups = 0
         for _ in range(1 if np.any(p) else 2):
             p_last = p
             matrix, rhs = assemble(pos, nbrs.indptr, nbrs.nbr, nbrs.fij, source, role, p_fixed,
@@ -274,6 +276,7 @@ class Simulation:
                                          labels=st.ident[:n])
             p[role == DIRICHLET] = p_fixed[role == DIRICHLET]
             p[role == WALL] = 0.0
+            setups += stats.setup
             tic = _lap(phases, "ppe_solve", tic)
 
         # The last pressure cancels the symmetric gradient's error on a truncated support
@@ -305,6 +308,7 @@ class Simulation:
         values = self._diagnostics(dt, rho, st.kind[:n] == FLUID, free, dense, new_vel)
         values["ppe_iterations"] = stats.iterations
         values["ppe_residual"] = stats.residual
+        values["ppe_setups"] = setups
         changed, tic = self._run_hooks("after_move", ctx, phases, tic)
         if changed:
             self.rebuild()
