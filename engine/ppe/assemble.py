@@ -30,6 +30,7 @@ import scipy.sparse as sp
 
 from engine.neighbours import dist2
 from engine.operators import laplacian_weight
+from engine.ppe.threaded import ThreadedCSR
 from engine.walls import mirror_jump
 
 UNKNOWN, DIRICHLET, WALL = 0, 1, 2
@@ -115,7 +116,7 @@ def assemble(
         rhs[unset] = scale * np.where(role[unset] == UNKNOWN, 0.0, p_fixed[unset])
     # Copies of the pattern: eliminate_zeros works in place and the neighbour list that
     # shares it is still needed by the step.
-    matrix = sp.csr_matrix((data, nbr.copy(), indptr.copy()), shape=(n, n))
+    matrix = ThreadedCSR((data, nbr.copy(), indptr.copy()), shape=(n, n))
     # Dirichlet and wall rows and the wall columns hold about half the pattern as zeros;
     # dropping them made a matrix-vector product 5x faster (5.2 -> 1.0 ms at 3e4 rows).
     matrix.eliminate_zeros()

@@ -1,9 +1,11 @@
 """The PPE system's fixed rows and the AMG hierarchy's reuse across steps."""
 
 import numpy as np
+import scipy.sparse as sp
 
 from engine.ppe.assemble import DIRICHLET, UNKNOWN, assemble
 from engine.ppe.solve import SETUP_ITERATIONS, PressureSolver
+from engine.ppe.threaded import ThreadedCSR
 
 from .test_operators import setup
 
@@ -116,3 +118,18 @@ def test_a_kept_hierarchy_follows_the_rows_through_a_re_ordering() -> None:
     np.testing.assert_allclose(p, PressureSolver("amg", rtol=1e-12).solve(
         after, rhs, np.zeros(n), fixed=role != UNKNOWN)[0][order], rtol=1e-5, atol=1e-8)
     assert stats.iterations <= 2 * first.iterations
+
+
+def test_the_threaded_product_is_scipys_bit_for_bit() -> None:
+    matrix, _, _, _ = poisson(band=3, n=40)
+    assert isinstance(matrix, ThreadedCSR)
+    plain = sp.csr_matrix(matrix)
+    v = np.random.default_rng(2).normal(size=matrix.shape[0])
+    assert np.array_equal(matrix @ v, plain @ v)
+    wide = ThreadedCSR((matrix.data, matrix.indices.astype(np.int64),
+                        matrix.indptr.astype(np.int64)), shape=matrix.shape)
+    assert np.array_equal(wide @ v, plain @ v)
+    # The AMG hierarchy's finest level is the threaded matrix, so the V-cycle's products are.
+    solver = PressureSolver("amg")
+    solver._build(matrix)
+    assert isinstance(solver._hierarchy.levels[0].A, ThreadedCSR)
