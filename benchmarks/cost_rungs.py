@@ -10,6 +10,7 @@ AMG setup) from the per-step cost.
     /work/venv/bin/python benchmarks/cost_rungs.py --still --accuracy runs/acc.json  # ~4 min
     /work/venv/bin/python benchmarks/cost_rungs.py --flow --accuracy runs/acc.json   # ~1 min
     /work/venv/bin/python benchmarks/cost_rungs.py --dam --accuracy runs/acc.json    # ~2 min
+    /work/venv/bin/python benchmarks/cost_rungs.py --settings --accuracy runs/acc.json  # ~4 min
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import argparse
 import json
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
@@ -33,11 +35,26 @@ def still_rungs() -> list:
 
 
 def flow_rungs() -> list:
-    """The moving-water cost rungs of the full ladder, timed again."""
+    """The moving-water cost rungs of the full ladder, timed again, and each 2.5x longer: the
+    short ones see only the start of the collapse, where the PPE is cheapest (a model fitted to
+    them alone under-predicted a fine 2-D dam break 0.38x and a 3-D one 0.69x)."""
     from engine.validation.ladder import Rung
 
-    return [Rung("dam_break_2d", "cost", 80, {"duration": 0.03}, cost_only=True),
-            Rung("dam_break_3d", "cost", 16, {"duration": 0.04}, cost_only=True)]
+    return [Rung("dam_break_2d", "cost", 80, {"duration": d}, cost_only=True)
+            for d in (0.03, 0.075)] + [
+            Rung("dam_break_3d", "cost", 16, {"duration": d}, cost_only=True)
+            for d in (0.04, 0.1)]
+
+
+def settings_rungs() -> list:
+    """The full ladder's rtol, alpha, h/dx and viscosity rungs, timed again (errors kept): the
+    viscosity ones are the fit's only pairs of a scene with and without viscosity, and timed
+    on an older, slower engine they had the law charge viscosity with the cost of moving water
+    (3.1 us a particle-step in 2-D, where the flowing water's own term came out at 0.4 us)."""
+    from engine.validation.ladder import full_ladder
+
+    return [replace(r, cost_only=True) for r in full_ladder()
+            if r.ladder in ("rtol", "alpha", "h_over_dx", "viscosity")]
 
 
 def dam_rungs() -> list:
@@ -75,12 +92,14 @@ def main() -> int:
                     help="instead: time the moving-water cost rungs again")
     ap.add_argument("--dam", action="store_true",
                     help="instead: time the dam breaks' dx rungs again (errors kept)")
+    ap.add_argument("--settings", action="store_true",
+                    help="instead: time the rtol, alpha, h/dx and viscosity rungs again")
     args = ap.parse_args()
     from engine.validation import ladder
     from service.accuracy import DEFAULT_VALIDATION, _commit
 
     todo = (still_rungs() if args.still else flow_rungs() if args.flow
-            else dam_rungs() if args.dam
+            else dam_rungs() if args.dam else settings_rungs() if args.settings
             else [r for r in rungs() if r.cost_only or not args.only_cost])
     print(f"warm-up: {ladder.warm_up():.1f} s", flush=True)
     started = time.time()

@@ -2,7 +2,8 @@
 
 - Particles: the engine's own count (`engine.particles.estimate_particle_count`); the
   particles in a step (fluid plus the walls within reach of fluid, engine.active) from the
-  geometry: walls inside the fluid's box dilated by 2.5 cells of 3h, the box growing with the
+  geometry: walls inside the fluid's box dilated by the engine's active reach (the support
+  plus ACTIVE_MARGIN spacings, engine.simulation), the box growing with the
   flow (the distance covered at the flow speed below; the water thinning as it spreads) for
   moving water, averaged over the run;
   for terrain scenes every wall times the share of terrain columns within that reach of water
@@ -36,7 +37,6 @@ from service.cost_model import MODEL_PATH, CostModel, error_band, load_model
 # Bytes per particle: fields, neighbour lists and the pressure matrix row (3-D has ~4x the
 # neighbours of 2-D).
 BYTES_PER_PARTICLE = {2: 1_000, 3: 4_000}
-ACTIVE_RINGS = 2.5  # engine.active: walls within two cell rings of a fluid cell (mean reach)
 TIME_SAMPLES = 9  # over the run, for the mean active count of a moving scene
 
 
@@ -182,7 +182,7 @@ def active_particles(scene: Scene, n_total: float, u_max: float, ramp: float = 1
 
         n_fluid += estimate_terrain_particles(scene)[0]
         return n_fluid + max(0.0, n_total - n_fluid) * _wet_fraction(scene)
-    reach = ACTIVE_RINGS * scene.support
+    reach = active_reach(scene)
     box = _fluid_box(scene)
     t, u = speed_profile(scene, u_max, ramp)
     front = np.concatenate([[0.0], np.cumsum(0.5 * (u[1:] + u[:-1]) * np.diff(t))])
@@ -203,6 +203,13 @@ def active_particles(scene: Scene, n_total: float, u_max: float, ramp: float = 1
     return n_fluid + float(np.mean(counts))
 
 
+def active_reach(scene: Scene) -> float:
+    """How far from fluid a wall takes part in a step (engine.active, engine.simulation)."""
+    from engine.simulation import ACTIVE_MARGIN
+
+    return scene.support + ACTIVE_MARGIN * scene.dx
+
+
 def _wet_fraction(scene: Scene, samples: int = 160) -> float:
     """Share of the terrain's columns within reach of water (ground below the still-water
     level, dilated by the active reach), from a coarse sample of the height field."""
@@ -221,7 +228,7 @@ def _wet_fraction(scene: Scene, samples: int = 160) -> float:
         return 1.0
     z = np.where(np.isfinite(hf.z), hf.z, -np.inf)
     wet = z < scene.still_water_level
-    cells = max(1, math.ceil(ACTIVE_RINGS * scene.support / (xs[1] - xs[0])))
+    cells = max(1, math.ceil(active_reach(scene) / (xs[1] - xs[0])))
     return float(binary_dilation(wet, iterations=cells).mean())
 
 
