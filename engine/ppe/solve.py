@@ -2,7 +2,7 @@
 
 - "amg": conjugate gradients preconditioned by a pyamg smoothed-aggregation V-cycle (Chebyshev
   smoothing, see `_build`). The hierarchy is expensive to build, so it is kept across steps
-  while it pays: it is rebuilt when the particle ordering changes (`invalidate`), before a
+  while it pays: it is rebuilt on `invalidate` (a checkpoint, a watchdog rollback), before a
   solve once the last solve cost more iterations than the hierarchy's mean cost per solve so
   far (its setup counted as `SETUP_ITERATIONS`), and within a solve that has not converged
   after the iterations a fresh hierarchy would have needed plus its setup (the matrix has
@@ -16,7 +16,8 @@
 - "auto": "cg" below `AUTO_AMG_THRESHOLD` unknowns, else "amg" (chosen by measurement, see
   benchmarks/ppe_solvers.py and docs/performance.md).
 Every solve warm-starts from the previous pressure, and reports iterations and the final
-relative residual ||b - A p|| / ||b||, computed afresh (not the solver's recursive estimate).
+relative residual ||b - A p|| / ||b||, computed afresh (not the solver's recursive estimate),
+||b|| over the equation rows (`fixed` rows left out).
 """
 
 from __future__ import annotations
@@ -30,8 +31,8 @@ import scipy.sparse.linalg as spla
 
 AUTO_AMG_THRESHOLD = 5_000
 # The setup of a hierarchy in CG iterations of its solve: 42 on a 3-D dam-break system of
-# 4.9e4 rows (0.82 s against 19.6 ms an iteration), 2-D and larger systems more
-# (docs/performance.md); the lower figure makes rebuilds a little too frequent, not rare.
+# 4.9e4 rows (0.82 s against 19.6 ms an iteration; not measured at other sizes). Rounded
+# down: rebuilds a little too often rather than too rarely.
 SETUP_ITERATIONS = 40
 SMOOTHER = ("chebyshev", {"degree": 1})
 
