@@ -58,6 +58,7 @@ class PressureSolver:
         self._solves = 0  # with this hierarchy
         self._last = 0  # iterations of the last solve
         self._labels: np.ndarray | None = None  # the rows' identities at the setup
+        self._by_label: np.ndarray | None = None  # argsort of _labels, once per setup
 
     def invalidate(self) -> None:
         """Forget the AMG hierarchy (the next AMG solve builds one)."""
@@ -117,11 +118,12 @@ class PressureSolver:
         v_cycle = self._hierarchy.aspreconditioner(cycle="V")
         if labels is None or np.array_equal(labels, self._labels):
             return v_cycle
-        return _Relabelled(v_cycle, self._labels, labels, matrix.diagonal())
+        return _Relabelled(v_cycle, self._labels, self._by_label, labels, matrix.diagonal())
 
     def _fresh(self, matrix: sp.csr_matrix, rhs: np.ndarray, x0: np.ndarray, atol: float,
                labels: np.ndarray | None) -> tuple[np.ndarray, int]:
         self._labels = None if labels is None else labels.copy()
+        self._by_label = None if labels is None else np.argsort(labels, kind="stable")
         self._build(matrix)
         x, iterations, _ = self._cg(matrix, rhs, x0, self._hierarchy.aspreconditioner(
             cycle="V"), self.maxiter, atol)
@@ -161,15 +163,15 @@ class PressureSolver:
 
 
 class _Relabelled(spla.LinearOperator):
-    """A preconditioner M built for rows labelled `old`, applied to rows labelled `new`:
+    """A preconditioner M built for rows labelled `old` (by_label: its argsort), applied to
+    rows labelled `new`:
     S^T M S + D^-1 (I - S^T S), S taking each new row to its old place and D the diagonal of
     the new matrix on the rows M has not seen; symmetric positive definite when M is, so
     conjugate gradients may use it."""
 
-    def __init__(self, m: spla.LinearOperator, old: np.ndarray, new: np.ndarray,
-                 diagonal: np.ndarray) -> None:
+    def __init__(self, m: spla.LinearOperator, old: np.ndarray, by_label: np.ndarray,
+                 new: np.ndarray, diagonal: np.ndarray) -> None:
         super().__init__(dtype=np.float64, shape=(new.size, new.size))
-        by_label = np.argsort(old, kind="stable")
         at = np.minimum(np.searchsorted(old[by_label], new), old.size - 1)
         seen = old[by_label][at] == new
         self._m, self._n_old = m, old.size
