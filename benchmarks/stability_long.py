@@ -1,7 +1,7 @@
 """The stability cases of tests/stability, longer: where each holds, where it breaks.
 
     /work/venv/bin/python benchmarks/stability_long.py [--only NAME[,NAME]] [--watchdog]
-        [--out runs/stability_long.json]
+        [--jitter 0.01 --seeds 4] [--out runs/stability_long.json]
 
 Each case is stepped with engine.simulation.Simulation (no watchdog) to its duration, or until
 it blows up, with two sets of invariants checked after every step (tests/stability/
@@ -13,7 +13,10 @@ invariants.py):
   with an inflow), a centre half a spacing inside an obstacle, a particle lost or made;
   this ends the run.
 With --watchdog each case is also run through engine.run (rollbacks, or the SimulationError
-after the last one). Prints one line per case and writes all figures as JSON.
+after the last one). With --jitter each case runs --seeds times from its fluid lattice moved by
+up to that many dx (seeds 0, 1, ...; the exact lattice at rest hides instabilities: tests/
+stability/invariants.jitter_fluid). Prints one line per run and the counts, and writes all
+figures as JSON.
 """
 
 from __future__ import annotations
@@ -83,11 +86,11 @@ CASES = {
 }
 
 
-def run_case(name: str, watchdog: bool) -> dict:
+def run_case(name: str, watchdog: bool, jitter: float = 0.0, seed: int = 0) -> dict:
     make, bounds = CASES[name]
     data = make()
     data = data if isinstance(data, dict) else data.model_dump(mode="json")
-    sim = start(data)
+    sim = start(data, jitter=jitter, seed=seed)
     forcing = sum(e.forcing_speed for e in sim.effects)
     strict = Monitor(sim.scene, bounds, fluid_positions(sim), forcing_speed=forcing)
     blowup = Monitor(sim.scene, BLOWUP if bounds.energy_growth is not None else BLOWUP_FORCED,
@@ -141,12 +144,19 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--only", default="", help="comma-separated case names")
     parser.add_argument("--watchdog", action="store_true", help="also run through engine.run")
+    parser.add_argument("--jitter", type=float, default=0.0,
+                        help="move the fluid lattice by up to this many dx per axis (seeded)")
+    parser.add_argument("--seeds", type=int, default=1, help="jittered runs per case")
     parser.add_argument("--out", default=str(ROOT / "runs" / "stability_long.json"))
     args = parser.parse_args()
     names = [n for n in args.only.split(",") if n] or list(CASES)
     results = {}
-    for name in names:
-        r = run_case(name, args.watchdog)
+    runs = [(name, seed) for name in names for seed in range(args.seeds if args.jitter else 1)]
+    for name, seed in runs:
+        r = run_case(name, args.watchdog, args.jitter, seed)
+        if args.jitter:
+            name = f"{name}#{seed}"
+            r["jitter"], r["seed"] = args.jitter, seed
         results[name] = r
         held = "held" if r["blowup"] is None else f"BLOWS UP at step {r['blowup']['step']}"
         first = r["first_violation"]
@@ -160,6 +170,9 @@ def main() -> None:
             line += (f"\n{'':24s} engine.run: completed, {w['rollbacks']} rollbacks"
                      if w["completed"] else f"\n{'':24s} engine.run: {w['error']}")
         print(line, flush=True)
+    held = sum(r["blowup"] is None for r in results.values())
+    within = sum(r["first_violation"] is None for r in results.values())
+    print(f"{len(results)} runs: {held} held, {within} within the suite's bounds")
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(results, indent=1, default=float))

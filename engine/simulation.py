@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from engine import active, free_surface, shifting, walls
+from engine import active, collisions, free_surface, shifting, walls
 from engine.effects import Effect, StepContext, build_effects
 from engine.kernel import kernel
 from engine.neighbours import CellGrid, cell_index, find_neighbours
@@ -289,6 +289,8 @@ class Simulation:
         tic = _lap(phases, "sums", tic)
 
         new_vel = np.where(is_fluid[:, None], ustar + dt * acc, 0.0)
+        collisions.stop_fluid_contacts(new_vel, pos, is_fluid, nbrs.indptr, nbrs.nbr,
+                                       collisions.COLLISION * sc.dx)
         walls.stop_free_particles(new_vel, vel, pos, free, is_fluid, nbrs.indptr, nbrs.nbr,
                                   nbrs.fij)
         walls.stop_at_contact(new_vel, vel, pos, is_fluid, nbrs.indptr, nbrs.nbr,

@@ -88,8 +88,9 @@ def test_resume_from_checkpoint_equals_uninterrupted_run(tmp_path) -> None:
 def test_fixed_dt_past_cfl_is_reported_and_the_watchdog_rolls_back(tmp_path) -> None:
     # A fixed dt of 7.5 ms is about three times the CFL bound of this surge: without the
     # watchdog particles go through the tank's walls (at 5 ms, twice the bound, the contact
-    # stop of engine.walls holds them); with it the run goes back, halves the step, and
-    # completes with no particle outside.
+    # stop of engine.walls holds them); with it the run goes back at the first sign (since the
+    # fluid contact stop of engine.collisions, a density error of 0.46 a step before particles
+    # leave), halves the step, and completes with no particle outside.
     data = dam_break.scene(10).model_dump()
     data.update(time_step={"dt": 0.0075}, duration=0.15)
     scene = Scene.model_validate(data)
@@ -102,7 +103,8 @@ def test_fixed_dt_past_cfl_is_reported_and_the_watchdog_rolls_back(tmp_path) -> 
     report = result.report
     assert report["cfl_violations"] > 0
     assert report["watchdog"]["rollbacks"] >= 1
-    assert "outside the closed domain" in report["watchdog"]["events"][0]["reason"]
+    reason = report["watchdog"]["events"][0]["reason"]
+    assert "outside the closed domain" in reason or "density error" in reason
     with h5py.File(result.files["result.h5"]) as f:
         assert not np.any(f["diagnostics/n_outside"][:])
         assert math.isclose(f["diagnostics/time"][-1], 0.15)

@@ -55,6 +55,6 @@ def test_dam_break_surge_front_converges(validation_dir) -> None:
     for res in (10, 20):
         times, fronts, _ = run_dam_break(res)
         errors[res] = dam_break.rms_error(times, fronts, ref)
-    # Measured: 0.180 at a/dx = 10, 0.038 at a/dx = 20 (T shifted by 0.15 for the gate).
+    # Measured: 0.227 at a/dx = 10, 0.044 at a/dx = 20 (T shifted by 0.15 for the gate).
     assert errors[20] < errors[10]
     assert errors[20] < 0.08

@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from engine.particles import FLUID, build_particles, tank_faces
+from engine.particles import FLUID, ParticleSet, build_particles, tank_faces
 from engine.scene import Scene, load_scene
 from engine.simulation import Simulation, State
 
@@ -229,10 +229,25 @@ class Monitor:
         return f"{self.scene.name}: " + ", ".join(parts)
 
 
-def start(scene: Scene | dict, *, alpha: float = 0.0) -> Simulation:
-    """The scene's Simulation from rest."""
+def jitter_fluid(particles: ParticleSet, dx: float, amount: float, seed: int = 0) -> ParticleSet:
+    """The fluid lattice moved, in place, by a uniform random offset of up to `amount` dx per
+    axis: the lattice at rest is an exact discrete equilibrium (engine.walls, walls above the
+    water), so an unstable step has nothing to amplify; real particle models are never that
+    exact (engine.alpha jitters its tank the same way)."""
+    fluid = particles.kind == FLUID
+    rng = np.random.default_rng(seed)
+    shape = (int(fluid.sum()), particles.position.shape[1])
+    particles.position[fluid] += rng.uniform(-amount, amount, shape) * dx
+    return particles
+
+
+def start(scene: Scene | dict, *, alpha: float = 0.0, jitter: float = 0.0,
+          seed: int = 0) -> Simulation:
+    """The scene's Simulation from rest; jitter: see jitter_fluid."""
     sc = scene if isinstance(scene, Scene) else load_scene(scene)
     particles = build_particles(sc)
+    if jitter:
+        jitter_fluid(particles, sc.dx, jitter, seed)
     return Simulation(sc, State.at_rest(particles), alpha=alpha, particles=particles)
 
 

@@ -2,20 +2,15 @@
 slope, water squeezed through an opening narrower than the kernel support, a surge against a
 levee thinner than the support. Every step is checked (tests/stability/invariants.py).
 
-The dam-break surge, its impact on a far wall at h = 1.2 dx and the squeeze through an opening
-pass with today's engine. The others leave their bounds; each is kept here as a strict
-xfail (it fails the suite the day it passes, so the xfail is removed and the case becomes a
-plain test) with the step where it leaves the bounds and the step where it blows up (a
-non-finite value, a particle outside the domain, speed above 5 sqrt(2 g H), ...: the
-benchmark's criteria), measured without the watchdog. With the watchdog (engine.run) each of
-them also fails after its 6 rollbacks. benchmarks/stability_long.py runs them all and reports
-the failures.
+All pass. Until the fluid contact stop (engine.collisions) the impact at h = dx, both sheets
+up the 1:10 slope and the surge against the one-spacing levee left their bounds (kept as strict
+xfails; the step where each failed is in its comment). benchmarks/stability_long.py runs these
+cases longer and harder, also from jittered lattices.
 """
 
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from engine.particles import FLUID
 from engine.validation import dam_break
@@ -35,10 +30,6 @@ def test_dam_break_surge() -> None:
     assert monitor.steps > 100
 
 
-FAILS = pytest.mark.xfail(strict=True, raises=AssertionError,
-                          reason="the engine blows up (see the comment of the test)")
-
-
 def test_dam_break_hits_the_far_wall_and_plunges() -> None:
     # Hard: the front hits the wall at 1.5 m/s, turns into a jet up the wall, falls back and
     # plunges onto the flow beneath; the impact pressure alternates in sign from step to step
@@ -52,52 +43,52 @@ def test_dam_break_hits_the_far_wall_and_plunges() -> None:
     assert monitor.steps > 300
 
 
-@FAILS
 def test_dam_break_hits_the_far_wall_with_h_equal_to_dx() -> None:
-    # The same with h = dx (every variant tried fails at the impact: tank 1.25-4 a, column
-    # 0.5-2 a high, a/dx 8-20, cfl 0.1, alpha 0-0.1, a wet bed of 2-4 layers). Fails: step 102
-    # (t = 0.132 s), a jet of 3.1 m/s (2.07 sqrt(2gH)) up the wall; it runs its 0.5 s without
-    # blowing up (a particle went through the wall at step 121, t = 0.143 s, before the contact
-    # stop). At a/dx = 20 it blows up at step 1348.
-    # Now (with the packed relaxation of engine.simulation): step 102, 3.5 m/s; no blow-up in
-    # 0.5 s, nor at a/dx = 20 (out of bounds at step 211).
+    # The same with h = dx. Every variant tried failed at the impact (tank 1.25-4 a, column
+    # 0.5-2 a high, a/dx 8-20, cfl 0.1, alpha 0-0.1, a wet bed of 2-4 layers) until the fluid
+    # contact stop (engine.collisions): before it, step 102 (t = 0.132 s), a jet of 3.5 m/s
+    # (2.3 sqrt(2gH)) up the wall, from two particles squeezed 0.2 dx apart in the corner.
+    # Measured: 0.5 s (423 steps), density error 0.071, speed 1.28 sqrt(2gH), energy never
+    # above its start.
     _, monitor = simulate(cases.dam_break_wall(10, duration=0.5), IMPACT)
     print(monitor.summary())
+    assert monitor.steps > 300
 
 
-@FAILS
+def _furthest_x(sim, monitor, reach: list[float]) -> None:  # noqa: ANN001 - simulate's hook
+    reach[0] = max(reach[0], float(sim.state.position[sim.state.kind == FLUID, 0].max()))
+
+
 def test_sheet_runs_up_a_dry_one_in_ten_slope() -> None:
     # Hard: the tip of the surge thins to one or two particles over a dry bed; each step of the
-    # staircase (1 dx high, 10 dx long) is a small vertical face for the tip to climb. Fails:
-    # step 100 (t = 0.124 s), 2.4 m/s (2.2 sqrt(2gH)) where the tip climbs a step; it blows up
-    # at step 544 (with the contact stop; before it a particle was 0.15 dx inside the face of a
-    # step at step 66 and the run blew up at step 138). Wider or lower columns, a longer flat
-    # or dx = 4 mm blew up before 0.23 s.
-    # Now (with the packed relaxation of engine.simulation): step 58, 4.0 m/s; blows up at
-    # step 597 of the 1 s variant.
-    _, monitor = simulate(cases.slope_runup(duration=0.6), IMPACT)
-    print(monitor.summary())
+    # staircase (1 dx high, 10 dx long) is a small vertical face for the tip to climb. Before
+    # the fluid contact stop (engine.collisions) it failed at step 58 (4.0 m/s where the tip
+    # climbs a step) and blew up at step 597 of the 1 s variant.
+    # Measured: 0.6 s (332 steps), density error 0.060, speed 0.91 sqrt(2gH), energy never
+    # above its start; the tip climbs to x = 0.245 m, onto the third step.
+    reach = [0.0]
+    data = cases.slope_runup(duration=0.6)
+    _, monitor = simulate(data, IMPACT, on_step=lambda s, m: _furthest_x(s, m, reach))
+    print(monitor.summary(), f"furthest x {reach[0]:.3f} m")
+    toe = 20 * data["dx"]  # column 10 dx + flat 10 dx
+    assert reach[0] > toe + 20 * data["dx"]  # up two steps at least
 
 
-@FAILS
 def test_sheet_runs_up_a_smooth_slope() -> None:
     # The same with no staircase: a flat bed and gravity tilted by atan(0.1), so the bed rises
     # 1 in 10 in the direction of the flow. Hard: the sheet thins to a few particles as it
-    # runs up the dry bed. It blew up (step 207, t = 0.23 s, 17 m/s at the foot of the back
-    # wall the column had left) until the lagged pressure in the gradient was capped at the
-    # domain's hydrostatic scale (engine.simulation, p_ref_cap); then it passed (458 steps,
-    # energy growth 0.0098 M g H), but only on the exact lattice: with the fluid lattice
-    # jittered by 0.01 dx (6 seeds) the energy grew by 0.147, 0.132, 0.179, 0.007, 0.041,
-    # 0.047 M g H (5 of 6 over the 0.04 bound). Since the walls above the water are dry
-    # (engine.walls): fails at step 386 (t = 0.48 s), energy up by 0.077 M g H in one step in
-    # the pool the sheet leaves at the back wall on its way back; jittered: 0.094, 0.028,
-    # 0.058, 0.051, 0.044, 0.105 (5 of 6 over). With the contact stop (engine.walls) it
-    # holds within the bounds to step 369 and blows up at step 370 (t = 0.488 s): five
-    # particles thrown through the floor in one step.
-    # Now (with the packed relaxation of engine.simulation): step 114 (t = 0.149 s), energy
-    # up by 0.075 M g H; no blow-up in 1 s.
-    _, monitor = simulate(cases.tilted_runup(duration=0.6), IMPACT)
-    print(monitor.summary())
+    # runs up the dry bed, and runs back into the pool it left at the back wall. Before the
+    # fluid contact stop (engine.collisions) it failed at step 114 (t = 0.149 s): two
+    # particles of that pool, squeezed to 0.15 dx apart in the corner, took 6.5 kPa (11 times
+    # the hydrostatic pressure) and were thrown out at 2 m/s, the energy up by 0.075 M g H in
+    # one step (and on lattices jittered by 0.01 dx 5 of 6 seeds failed the energy bound).
+    # Measured: 0.6 s (380 steps), density error 0.074, speed 0.88 sqrt(2gH), energy never
+    # above its start; the sheet reaches the end of the 0.4 m tank.
+    reach = [0.0]
+    data = cases.tilted_runup(duration=0.6)
+    _, monitor = simulate(data, IMPACT, on_step=lambda s, m: _furthest_x(s, m, reach))
+    print(monitor.summary(), f"furthest x {reach[0]:.3f} m")
+    assert reach[0] > 40 * data["dx"]  # four column widths up the slope
 
 
 def test_water_squeezed_through_an_opening_narrower_than_the_support() -> None:
@@ -117,18 +108,17 @@ def test_water_squeezed_through_an_opening_narrower_than_the_support() -> None:
     assert np.count_nonzero(x > barrier_end) > 5  # the water went through (13 by 0.5 s)
 
 
-@FAILS
 def test_surge_against_a_levee_one_spacing_thick() -> None:
     # Hard: the levee is one column of wall particles; the water's support reaches through it
-    # to the dry side. Fails: step 152 (t = 0.135 s), 2.5 m/s (2 x sqrt(2gH)) at the levee;
-    # blows up at step 362 (with the contact stop; before it, 3.5 m/s at step 46). At rest the
-    # same levee holds (test_still_water); with water at rest on both sides at different
-    # levels (16 and 8 spacings) it blows up at step 167 (t = 0.305 s, 6.8 m/s; step 34
-    # before the dry-above walls): the low side's surface particle at the levee is pushed away from
-    # it from the first step (the high side's pressure acts through the levee, whose
-    # thickness is a third of the support), then the whole tank blows up.
-    # Now (with the packed relaxation of engine.simulation): step 151 (t = 0.144 s), energy
-    # up by 0.05 M g H; no blow-up in 0.6 s; the two levels at rest hold 1 s (out of the
-    # still-water speed bound from step 2).
-    _, monitor = simulate(cases.thin_levee(duration=0.6), IMPACT)
+    # to the dry side. Before the fluid contact stop (engine.collisions) it failed at step 151
+    # (t = 0.144 s), energy up by 0.05 M g H at the levee. (With water at rest on both sides
+    # at different levels, 16 and 8 spacings, it still leaves the still-water speed bound from
+    # step 2: the high side's pressure acts through the levee; benchmarks/stability_long.py,
+    # levee-rest-16-vs-8.)
+    # Measured: 0.6 s (375 steps), density error 0.094, speed 1.1 sqrt(2gH), energy never above
+    # its start, fluid centres 0.22 dx or more outside the levee; no water gets past it.
+    data = cases.thin_levee(duration=0.6)
+    sim, monitor = simulate(data, IMPACT)
     print(monitor.summary())
+    levee = data["obstacles"]["boxes"][0]
+    assert sim.state.position[sim.state.kind == FLUID, 0].max() < levee["min"][0]

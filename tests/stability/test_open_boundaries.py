@@ -4,22 +4,18 @@ invariants.py), with the particle count balanced against the emitted, absorbed a
 counts of the effects.
 
 tests/effects/test_inflow_outflow.py checks the discharge and the mass balance of the same
-effects; here the invariants are checked after every step. Cases that blow up are strict
-xfails (see test_flows.py).
+effects; here the invariants are checked after every step. The longer overfall and the stream
+over the levee were strict xfails until the fluid contact stop (engine.collisions).
 """
 
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from engine.particles import FLUID
 
 from . import cases
 from .invariants import STREAM, SURGE, simulate
-
-FAILS = pytest.mark.xfail(strict=True, raises=AssertionError,
-                          reason="the engine blows up (see the comment of the test)")
 
 
 def test_water_leaves_through_an_open_side() -> None:
@@ -35,14 +31,16 @@ def test_water_leaves_through_an_open_side() -> None:
     assert np.count_nonzero(sim.state.kind == FLUID) + removed == monitor.n_fluid
 
 
-@FAILS
 def test_water_leaves_through_an_open_side_for_longer() -> None:
-    # The same tank for 1.5 s. Fails: step 316 (t = 0.91 s), a particle at 2.95 m/s
-    # (2.4 sqrt(2gH)) as the tank empties; it runs its 1.5 s without blowing up since the
-    # contact stop (engine.walls; before it, it blew up at step 293).
-    # Now (with the packed relaxation of engine.simulation): step 302 (t = 0.93 s), 3.5 m/s.
-    _, monitor = simulate(cases.open_tank(duration=1.5), SURGE)
+    # The same tank for 1.5 s, until most of it has drained. Before the fluid contact stop
+    # (engine.collisions) it failed at step 302 (t = 0.93 s), a particle at 3.5 m/s as the
+    # tank emptied. Measured: 422 steps, density error 0.050, speed 0.87 sqrt(2gH), energy
+    # never above its start; 249 of the 320 particles leave.
+    sim, monitor = simulate(cases.open_tank(duration=1.5), SURGE)
     print(monitor.summary())
+    removed = sim.state.effects["outflow"]["removed"]
+    assert removed > 0.5 * monitor.n_fluid
+    assert np.count_nonzero(sim.state.kind == FLUID) + removed == monitor.n_fluid
 
 
 def test_dam_break_surge_leaves_through_an_open_end() -> None:
@@ -76,18 +74,17 @@ def test_inflow_stream_runs_into_a_levee() -> None:
     assert sim.state.effects["inflow"]["emitted"] > 200
 
 
-@FAILS
 def test_inflow_stream_overtops_a_levee() -> None:
-    # The same stream and levee at 0.4 m, for 1 s: it should run up the levee, overtop it and
-    # leave over the open end. Fails: step 459 (t = 0.53 s), a jet of 4.8 m/s (2.3 x the
-    # forcing speed) up the levee; blows up at step 1151 (with the contact stop, engine.walls;
-    # before it, 4.6 m/s at step 243 and a blow-up at step 865). Before the dry-above walls two
-    # particles went through the floor at the foot of the levee. With the levee at 0.7 m the
-    # stream runs up and starts to overtop at 0.65 s and blows up at step 637 (t = 0.68 s,
-    # 15 m/s); with u = 0.5 m/s a particle goes through the floor at x = 0.24 m (t = 0.32 s);
-    # at dx = 7.5 mm 7.4 m/s at t = 0.30 s; at dx = 5 mm the inflow emits its second column
-    # twice (12 coincident pairs of particles after step 3) and the run fails at step 4.
-    # Now (with the packed relaxation of engine.simulation): step 563 (t = 0.72 s), 5.0 m/s
-    # up the levee; no blow-up in 1 s.
-    _, monitor = simulate(cases.inflow_levee(duration=1.0), STREAM)
+    # The same stream and levee at 0.4 m, for 1 s: it runs up the levee, overtops it and
+    # leaves over the open end. Before the fluid contact stop (engine.collisions) it failed at
+    # step 563 (t = 0.72 s), 5.0 m/s up the levee (and blew up at step 1151 before the wall
+    # contact stop of engine.walls). Measured: 595 steps, density error 0.11, speed 0.94 x the
+    # forcing speed, fluid centres 0.24 dx or more outside the levee; by 1 s 126 particles
+    # are past the levee and 34 have left over the open end.
+    data = cases.inflow_levee(duration=1.0)
+    sim, monitor = simulate(data, STREAM)
     print(monitor.summary())
+    levee = data["obstacles"]["boxes"][0]
+    x = sim.state.position[sim.state.kind == FLUID, 0]
+    assert np.count_nonzero(x > levee["max"][0]) > 20  # it overtopped
+    assert sim.state.effects["outflow"]["removed"] > 0  # and left over the open end

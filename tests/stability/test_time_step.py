@@ -12,19 +12,18 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 import pytest
 
 import engine
 import engine.runner
-from engine.particles import FLUID, build_particles
+from engine.particles import build_particles
 from engine.scene import load_scene
 from engine.simulation import Simulation, State
 from engine.timestep import choose_dt
 from engine.watchdog import SPEED_FACTOR, Watchdog
 
 from . import cases
-from .invariants import STILL, Bounds, check_result
+from .invariants import STILL, Bounds, check_result, jitter_fluid
 
 DURATION = 1.0
 JITTER = 0.04  # of dx, for the runs past the bound (see _jittered)
@@ -61,28 +60,21 @@ def test_fixed_dt_at_the_bound_runs_clean(tmp_path) -> None:
 
 
 def _jittered(scene):
-    """The scene's particles with the fluid lattice jittered by JITTER dx (fixed seed): the
-    lattice at rest is an exact discrete equilibrium (engine.walls, walls above the water),
-    so an unstable step has nothing to amplify; real particle models are never that exact
-    (engine.alpha jitters its tank the same way)."""
-    particles = build_particles(scene)
-    fluid = particles.kind == FLUID
-    rng = np.random.default_rng(0)
-    particles.position[fluid] += rng.uniform(-JITTER, JITTER, (int(fluid.sum()), 2)) * scene.dx
-    return particles
+    """The scene's particles with the fluid lattice jittered by JITTER dx (fixed seed)."""
+    return jitter_fluid(build_particles(scene), scene.dx, JITTER)
 
 
-@pytest.mark.parametrize("factor", [2.0, 3.0])
+@pytest.mark.parametrize("factor", [2.5, 3.0])
 def test_fixed_dt_past_the_bound_blows_up_and_the_watchdog_recovers(tmp_path, monkeypatch,
                                                                     factor: float) -> None:
     # Hard: past the bound the tank's oscillation grows by a factor per step; without the
     # watchdog it trips the watchdog's own criteria within 1 s (measured on the lattice
-    # jittered by 0.04 dx, at 2x: a particle through the side wall at step 69, t = 0.78 s; at
-    # 3x: density error 0.36 at step 36, t = 0.61 s; before the walls above the water were
-    # dry the exact lattice did it by itself, its corners seeding the oscillation). With it,
-    # the run goes back to its last snapshot, halves the step and completes. (A jitter of
-    # 0.01-0.02 dx did not blow up at 2x within 1 s; with 0.05 dx, the 2x run rolled back to
-    # the bound itself reached 0.96 m/s, over the rolled-back speed bound.)
+    # jittered by 0.04 dx, at 2.5x: density error 0.35 at t = 0.71 s; at 3x: two particles
+    # through the side wall at t = 0.67 s; before the walls above the water were dry the
+    # exact lattice did it by itself, its corners seeding the oscillation). With it, the run
+    # goes back to its last snapshot, halves the step and completes. (2x blew up until the
+    # fluid contact stop of engine.collisions, and no longer does within 1 s; at 4x the run
+    # rolled back twice reaches 1.05 m/s, over the rolled-back speed bound.)
     data, dt = _fixed(factor)
     scene = load_scene(data)
     particles = _jittered(scene)
