@@ -6,7 +6,8 @@ Simulation (with the engine's watchdog where the flow can blow up), so the traje
 one `engine.run` computes for the same scene with no frames. Wall time is not measured here:
 engine.validation.ladder times `engine.run` separately.
 
-Cases not here yet: Monai Valley and the solitary wave on a beach need the inflow effect.
+Not here: Monai Valley (docs/engine.md: at the spacings this machine runs its gauges stand in
+less than a particle of water).
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from engine.errors import SimulationError
 from engine.particles import FLUID, build_particles
 from engine.scene import Scene
 from engine.simulation import Simulation, State
-from engine.validation import dam_break, still_tank
+from engine.validation import dam_break, solitary_beach, still_tank
 from engine.watchdog import SPEED_FACTOR, Watchdog
 
 # Physical size of the still tanks (m): the ladder refines dx in a fixed tank.
@@ -162,6 +163,26 @@ def _width_cells(scene: Scene) -> float:
     return dam_break.A / scene.dx
 
 
+# ---- solitary wave on a beach ---------------------------------------------------------------
+def _beach_measure(scene: Scene, validation_dir: Path) -> dict:
+    import time
+
+    tic = time.perf_counter()
+    run = track(scene, surge_front)
+    wall = time.perf_counter() - tic
+    d = solitary_beach.DEPTH
+    runup = solitary_beach.runup(run["values"]) / d
+    lab = solitary_beach.laboratory(validation_dir)
+    return {"errors": {"runup_error": abs(runup - lab) / lab, "runup_over_d": runup,
+                       "laboratory_over_d": lab},
+            "steps": run["steps"], "wall_s": wall, "rollbacks": run["rollbacks"],
+            "completed": run["failure"] is None, "failure": run["failure"]}
+
+
+def _depth_cells(scene: Scene) -> float:
+    return solitary_beach.DEPTH / scene.dx
+
+
 CASES: dict[str, Case] = {
     "still_tank_2d": Case(
         "still_tank_2d", 2, "hydrostatics: p = rho0 g H at the floor, u = 0",
@@ -184,4 +205,10 @@ CASES: dict[str, Case] = {
         "front_rms", "surge-front RMS of Z = x/a", "a / dx",
         lambda cells, **kw: dam_break_scene(3, cells, **kw), _dam_measure, _width_cells,
         lambda r: 2 * r),
+    "solitary_beach_2d": Case(
+        "solitary_beach_2d", 2, f"Synolakis 1987, a solitary wave H/d = "
+        f"{solitary_beach.H_OVER_D} (breaking) up a 1:{solitary_beach.COT_BETA} beach: the "
+        "laboratory's maximum run-up", "runup_error", "run-up error |R - R_lab| / R_lab",
+        "depth / dx", lambda cells, **kw: solitary_beach.scene(cells, **kw), _beach_measure,
+        _depth_cells, lambda r: r),
 }

@@ -1,26 +1,26 @@
-"""A solitary wave running up a plane 1:19.85 beach (Synolakis 1987; NTHMP benchmarks 1 and 4):
-the maximum run-up against the laboratory runs and the run-up law.
+"""A solitary wave running up a plane 1:19.85 beach (Synolakis 1987; NTHMP benchmark 4): the
+maximum run-up against the laboratory runs.
 
 Scene (2-D, laboratory scale): still water DEPTH deep over a flat bed FLAT depths long, then
 the beach rising 1 in COT_BETA to the still shoreline and on as dry ground. The wave of height
 H = H_OVER_D d enters through the inflow effect at -x (a solitary wave, its crest at the side
-at CREST_TIME: eta(0) = 2.7 % of H, so the piston starts almost at rest). The beach is a
+at the crest time: eta(0) = 2.7 % of H, so the piston starts almost at rest). The beach is a
 staircase of obstacle boxes one spacing high, each step's edge where the plane reaches its
 mid-height, so the steps straddle the plane. The run ends RUNUP_WINDOW after the crest's
 long-wave arrival at the shoreline (the time of the flat plus 2 cot(beta) sqrt(d/g) up the
-slope).
+slope; the breaking wave arrives earlier).
 
 Run-up R: the highest point of the plane under the landward front of the water (the largest x
 of a fluid particle with two others within 1.5 dx, engine.validation.dam_break.front) over
-the run, above the still level. References:
-- the laboratory (shared/validation/solitary_beach/BP04_Synolakis1987_Lab_runup.txt): at
-  H/d = 0.04 the runs with H/d within 0.005 of it lie at 0.69-0.74 times the law; their mean
-  ratio times the law gives R_lab / d = 0.159 (the primary error |R - R_lab| / R_lab);
-- the run-up law for non-breaking waves R/d = 2.831 sqrt(cot beta) (H/d)^(5/4) = 0.226 at
-  H/d = 0.04 (inviscid long-wave theory; the file notes breaking from H/d = 0.045, and the
-  laboratory falls below the law from about H/d = 0.014).
-H/d = 0.04 is the largest non-breaking height, so R is as many spacings as it can be (4.5 at
-d/dx = 20).
+the run, above the still level. Reference: the laboratory runs of
+shared/validation/solitary_beach/BP04_Synolakis1987_Lab_runup.txt within LAB_WINDOW of H/d, a
+least-squares line through them evaluated at H/d: R_lab / d = 0.543 at H/d = 0.3.
+
+Why H/d = 0.3 (a breaking wave, the benchmark's second case) and not a non-breaking one
+against the run-up law R/d = 2.831 sqrt(cot beta) (H/d)^(5/4): the largest non-breaking wave
+(H/d = 0.045) runs up 0.25 d by the law and 0.16 d in the laboratory, 1.6 spacings at d/dx =
+10 and 3 at 20; at those spacings it did not move the front off the still shoreline (d/dx =
+10, H/d = 0.04, measured). H/d = 0.3 runs up 5.4 spacings at d/dx = 10.
 """
 
 from __future__ import annotations
@@ -40,12 +40,7 @@ CREST_SECH = 2.5  # k c t0: the crest reaches the side at t0 = CREST_SECH / (k c
 RUNUP_WINDOW = 3.0  # s after the crest's arrival at the shoreline
 LAB_WINDOW = 0.03  # of H/d: the laboratory runs fitted around H_OVER_D
 G = 9.81
-RUNUP_SCALE = 0.55  # R/d of the laboratory near H/d = 0.3, for the size of the dry beach
-
-
-def law(h_over_d: float) -> float:
-    """R/d of a non-breaking solitary wave (Synolakis 1987)."""
-    return 2.831 * math.sqrt(COT_BETA) * h_over_d ** 1.25
+RUNUP_SCALE = 0.55  # R/d of the laboratory near H/d = 0.3: sizes the dry beach
 
 
 def laboratory(validation_dir: Path, h_over_d: float = H_OVER_D) -> float:
