@@ -52,10 +52,41 @@ def _axis_range(lo: float, hi: float, origin: float, dx: float) -> np.ndarray:
     return np.arange(first, last + 1)
 
 
-def _box_count(box: Box, origin: np.ndarray, dx: float) -> int:
-    sizes = [_axis_range(lo, hi, o, dx).size
-             for lo, hi, o in zip(box.min, box.max, origin, strict=True)]
-    return int(np.prod(sizes))
+def _index_box(box: Box, origin: np.ndarray, dx: float) -> list[tuple[int, int]]:
+    """The box's lattice sites as a half-open index range [first, last + 1) per axis."""
+    out = []
+    for lo, hi, o in zip(box.min, box.max, origin, strict=True):
+        idx = _axis_range(lo, hi, o, dx)
+        out.append((int(idx[0]), int(idx[-1]) + 1))
+    return out
+
+
+def union_counts(fluid: list[Box], obstacles: list[Box], origin: np.ndarray,
+                 dx: float) -> tuple[int, int]:
+    """(fluid sites, obstacle sites) of the lattice, as build_particles makes them: the union
+    of the obstacle boxes, and the union of the fluid boxes minus the obstacles; counted on the
+    grid of the boxes' own index bounds (no site is allocated), so overlapping boxes (a
+    staircase of steps, a fluid box over a beach) are counted once."""
+    boxes = [_index_box(b, origin, dx) for b in (*fluid, *obstacles)]
+    if not boxes:
+        return 0, 0
+    d = len(boxes[0])
+    cuts = [np.unique([v for b in boxes for v in b[a]]) for a in range(d)]
+    grids = np.meshgrid(*[c[:-1] for c in cuts], indexing="ij")
+    covered = []
+    for group in (boxes[: len(fluid)], boxes[len(fluid):]):
+        inside = np.zeros(grids[0].shape, dtype=bool)
+        for b in group:
+            inside |= np.logical_and.reduce([(g >= b[a][0]) & (g < b[a][1])
+                                             for a, g in enumerate(grids)])
+        covered.append(inside)
+    volume = np.ones(grids[0].shape, dtype=np.float64)
+    for a, c in enumerate(cuts):
+        shape = [1] * d
+        shape[a] = c.size - 1
+        volume = volume * np.diff(c).astype(np.float64).reshape(shape)
+    fluid_sites = float(volume[covered[0] & ~covered[1]].sum())
+    return int(fluid_sites), int(float(volume[covered[1]].sum()))
 
 
 def _lattice_points(box: Box, origin: np.ndarray, dx: float) -> np.ndarray:
@@ -112,8 +143,7 @@ def estimate_particle_count(scene: Scene) -> int:
     d, dx, layers = scene.dimensions, scene.dx, scene.wall_layers
     origin = np.asarray(scene.domain.min)
     n = np.maximum(np.rint(np.asarray(scene.domain.size) / dx), 1)
-    n_fluid = sum(_box_count(b, origin, dx) for b in scene.fluid.boxes)
-    n_obstacle = sum(_box_count(b, origin, dx) for b in scene.obstacles.boxes)
+    n_fluid, n_obstacle = union_counts(scene.fluid.boxes, scene.obstacles.boxes, origin, dx)
     closed = [s for s in SIDES[: 2 * d] if s not in scene.domain.open_sides]
     shell = float(np.prod(n + 2 * layers) - np.prod(n)) * len(closed) / (2 * d)
     total = n_fluid + n_obstacle + int(shell)

@@ -31,6 +31,7 @@ from functools import lru_cache
 import numpy as np
 
 from engine.errors import SceneError, TerrainError
+from engine.particles import union_counts
 from engine.scene import Box, Scene
 from service.cost_model import MODEL_PATH, CostModel, error_band, load_model
 
@@ -158,11 +159,12 @@ def _walls_in(scene: Scene, region: Box) -> float:
                                      strict=True)]
     closed = 1.0 - len(scene.domain.open_sides) / (2 * d)
     walls = closed * (math.prod(outer) - math.prod(inner))
-    for ob in scene.obstacles.boxes:
-        walls += math.prod(_lattice_in(max(lo, olo), min(hi, ohi), olo, ohi, dx)
-                           for lo, hi, olo, ohi in zip(region.min, region.max, ob.min, ob.max,
-                                                       strict=True))
-    return walls
+    # The obstacles' union inside the region (a staircase of overlapping steps counts once).
+    clipped = [Box(min=np.maximum(ob.min, region.min).tolist(),
+                   max=np.minimum(ob.max, region.max).tolist())
+               for ob in scene.obstacles.boxes
+               if np.all(np.minimum(ob.max, region.max) > np.maximum(ob.min, region.min))]
+    return walls + union_counts([], clipped, np.asarray(scene.domain.min), dx)[1]
 
 
 def _fluid_box(scene: Scene) -> Box:

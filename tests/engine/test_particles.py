@@ -45,3 +45,23 @@ def test_the_tank_faces_are_the_domain_rounded_to_the_lattice() -> None:
     beyond = walls[(walls[:, 0] > 3.0) & (walls[:, 1] > 0) & (walls[:, 1] < hi[1])]
     assert np.isclose(beyond[:, 0].min(), 3.27)
     assert np.isclose(ps.position[ps.kind == FLUID][:, 0].max(), 3.21)
+
+
+def test_counts_of_overlapping_boxes_are_those_of_the_model() -> None:
+    # A staircase of overlapping steps under a fluid box that covers it, and two overlapping
+    # fluid boxes: the estimate counts each lattice site once, as build_particles makes them
+    # (it summed the boxes: 4.6x the solitary-beach scene's 8,309 particles).
+    from engine.particles import WALL, union_counts
+
+    data = tank(2, width=0.2, depth=0.06, dx=0.005)
+    data["fluid"]["boxes"].append({"min": [0.05, 0.0], "max": [0.12, 0.07]})
+    data["obstacles"] = {"boxes": [{"min": [0.08 + 0.02 * k, 0.0], "max": [0.2, 0.005 * (k + 1)]}
+                                   for k in range(5)]}
+    scene = load_scene(data)
+    ps = build_particles(scene)
+    inside = np.all((ps.position > scene.domain.min) & (ps.position < scene.domain.max), axis=1)
+    inner_walls = np.count_nonzero((ps.kind == WALL) & inside)  # not the tank's shell
+    fluid, obstacle = union_counts(scene.fluid.boxes, scene.obstacles.boxes,
+                                   np.asarray(scene.domain.min), scene.dx)
+    assert fluid == ps.n_fluid
+    assert obstacle == inner_walls
