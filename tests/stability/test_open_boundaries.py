@@ -24,10 +24,15 @@ def test_water_leaves_through_an_open_side() -> None:
     # particle that leaves must be removed and counted, and the energy it carries out is added
     # back into the balance. 0.5 s: the overfall has drained about a third of the tank.
     # Measured: density error 0.052, speed 0.83 sqrt(2gH), energy growth -4e-4 M g H.
-    sim, monitor = simulate(cases.open_tank(duration=0.5), SURGE)
+    _drains(duration=0.5, share=0.1)
+
+
+def _drains(duration: float, share: float) -> None:
+    """The open tank for `duration`: more than `share` of its water leaves, all counted."""
+    sim, monitor = simulate(cases.open_tank(duration=duration), SURGE)
     print(monitor.summary())
     removed = sim.state.effects["outflow"]["removed"]
-    assert removed > 0.1 * monitor.n_fluid
+    assert removed > share * monitor.n_fluid
     assert np.count_nonzero(sim.state.kind == FLUID) + removed == monitor.n_fluid
 
 
@@ -36,11 +41,7 @@ def test_water_leaves_through_an_open_side_for_longer() -> None:
     # (engine.collisions) it failed at step 302 (t = 0.93 s), a particle at 3.5 m/s as the
     # tank emptied. Measured: 422 steps, density error 0.050, speed 0.87 sqrt(2gH), energy
     # never above its start; 249 of the 320 particles leave.
-    sim, monitor = simulate(cases.open_tank(duration=1.5), SURGE)
-    print(monitor.summary())
-    removed = sim.state.effects["outflow"]["removed"]
-    assert removed > 0.5 * monitor.n_fluid
-    assert np.count_nonzero(sim.state.kind == FLUID) + removed == monitor.n_fluid
+    _drains(duration=1.5, share=0.5)
 
 
 def test_dam_break_surge_leaves_through_an_open_end() -> None:
