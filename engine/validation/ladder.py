@@ -72,8 +72,8 @@ def full_ladder() -> list[Rung]:
     rungs += _settings("dam_break_2d", 40, {"h_over_dx": [1.2]})
     rungs += [Rung("dam_break_3d", "dx", r) for r in (6, 8, 10, 12)]
     rungs += [Rung("dam_break_3d", "dx", r, extrapolate=True) for r in (20, 40, 80)]
-    # Not extrapolated: the estimator spreads the water over the whole dry beach (6,257 in a
-    # step and 130 s predicted at depth/dx = 10; measured 2,043 and 11 s; docs/accuracy.md).
+    # Not extrapolated: the estimator spreads the water over the whole dry beach (6,182 in a
+    # step and 36.8 s predicted at depth/dx = 10; measured 2,043 and 11.4 s; docs/accuracy.md).
     rungs += [Rung("solitary_beach_2d", "dx", r) for r in (10, 20)]
     # Bigger scenes, a few dozen steps each, for the cost law only (no error measured).
     rungs += [Rung("still_tank_2d", "cost", 160, {"duration": 0.1}, cost_only=True),
