@@ -78,8 +78,10 @@ def test_sigkilled_worker_job_resumes_from_checkpoint(db_url: str, tmp_path: Pat
     data = tmp_path / "data"
     env = runup_env(data, db_url, lease_seconds=2, checkpoint_every=20, poll_seconds=0.2)
     store = JobStore.from_url(db_url)
-    scene = still_water(name="resume", duration=2.0,
-                        outputs={"frames": [0.0, 0.5, 1.0, 2.0], "images": False})
+    # Long enough that the kill lands mid-run: 2 s (640 steps) ran in 0.65 s once the engine
+    # got faster, and the job could finish between the wait below and the kill.
+    scene = still_water(name="resume", duration=10.0,
+                        outputs={"frames": [0.0, 1.0, 5.0, 10.0], "images": False})
     (jid,) = _enqueue(store, scene)
     checkpoint = jobdirs.checkpoint_path(data / "jobs", jid)
     first = Worker(env, tmp_path / "first.log")
@@ -161,7 +163,7 @@ def test_sigterm_puts_the_job_back_without_using_an_attempt(tmp_path: Path) -> N
     db = f"sqlite:///{data / 'runup.db'}"
     env = runup_env(data, db, checkpoint_every=20, poll_seconds=0.2, max_attempts=1)
     store = JobStore.from_url(db)
-    (jid,) = _enqueue(store, still_water(name="moved", duration=4.0))
+    (jid,) = _enqueue(store, still_water(name="moved", duration=10.0))  # running at the signal
     first = Worker(env, tmp_path / "first.log")
     second = None
     try:
