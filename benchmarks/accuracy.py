@@ -4,7 +4,7 @@ The same as `runup bench accuracy`, with the repository's paths as defaults: res
 benchmarks/results/ (accuracy.json, accuracy.md), the cost model in service/cost_model.json
 (what `runup estimate` and POST /v1/estimates use), the plots in docs/images/.
 
-    /work/venv/bin/python benchmarks/accuracy.py            # the full ladder, ~25 min
+    /work/venv/bin/python benchmarks/accuracy.py            # the full ladder, ~10 min idle
     /work/venv/bin/python benchmarks/accuracy.py --quick --out runs/accuracy-quick
 """
 

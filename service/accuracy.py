@@ -3,7 +3,7 @@ table and log-log plots of error against wall time.
 
 Outputs (in --out): accuracy.json (every rung: settings, errors, wall times, particles,
 steps), accuracy.md (the table), cost_model.json (or --model), images/accuracy_<case>.png (or
---images). The full ladder takes about 25 minutes on the project VM; --quick runs a tiny one
+--images). The full ladder takes about 10 minutes on the idle project VM; --quick runs a tiny one
 in seconds (a smoke test: its figures are not measurements).
 """
 

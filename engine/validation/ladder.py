@@ -60,7 +60,7 @@ def _settings(case: str, res: int, ladders: dict[str, list]) -> list[Rung]:
 
 
 def full_ladder() -> list[Rung]:
-    """About 25 minutes on the 2-core VM (2023-era vCPUs, shared)."""
+    """About 10 minutes on the 2-core VM when idle (602 s at 5e694e7; 20-25 min when shared)."""
     rungs = [Rung("still_tank_2d", "dx", c) for c in (10, 20, 40, 80)]
     rungs += _settings("still_tank_2d", 20, {"rtol": [1e-3, 1e-4], "alpha": [0.1, 0.5],
                                              "h_over_dx": [1.2], "viscosity": [True]})
