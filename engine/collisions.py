@@ -28,8 +28,8 @@ bounds; 28 cases on the exact lattice, 13 violent ones x 4 seeds jittered by 0.0
 0.6 22, 0.7 25 / 45, 0.8 26 / 51, 0.9 26 / 49 with two particles through the far wall; before
 them 0.8 gave 46 and 0.9 52 of 52. Now the pairs are relaxed one after another (Gauss-Seidel,
 exact for each pair) until they have converged (SWEEPS, RTOL); a parallel pass finds them
-first, so a step with no contact pays one pass over the neighbour list (2.8 ms a step on the
-14k-particle 3-D dam break, 1.8 % of its step). The Martin & Moyce front RMS at a/dx = 10 /
+first, so a step with no contact pays one pass over the neighbour list (3.8 ms a step on the
+14k-particle 3-D dam break, 2.4 % of its step). The Martin & Moyce front RMS at a/dx = 10 /
 20 / 40 / 80 (benchmarks/dam_break_front.py): 0.227 / 0.044 / 0.0765 / 0.102, was 0.180 /
 0.038 / 0.0765 / 0.117: the contacts slow the coarsest front's tongue, the finest leads the
 data a little less. The two exact-lattice cases out of bounds are water at rest at two
