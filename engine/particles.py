@@ -85,8 +85,7 @@ def union_counts(fluid: list[Box], obstacles: list[Box], origin: np.ndarray,
         shape = [1] * d
         shape[a] = c.size - 1
         volume = volume * np.diff(c).astype(np.float64).reshape(shape)
-    fluid_sites = float(volume[covered[0] & ~covered[1]].sum())
-    return int(fluid_sites), int(float(volume[covered[1]].sum()))
+    return int(volume[covered[0] & ~covered[1]].sum()), int(volume[covered[1]].sum())
 
 
 def _lattice_points(box: Box, origin: np.ndarray, dx: float) -> np.ndarray:

@@ -137,26 +137,37 @@ def track(scene: Scene, sample: Callable[[Simulation], float]) -> dict:
             "rollbacks": len(watchdog.events), "failure": failure}
 
 
+def _timed_front(scene: Scene) -> dict:
+    """track() of the scene's water front (surge_front), with its wall time as "wall_s"."""
+    import time
+
+    tic = time.perf_counter()
+    run = track(scene, surge_front)
+    run["wall_s"] = time.perf_counter() - tic
+    return run
+
+
+def _outcome(run: dict) -> dict:
+    """The fields of a measure that describe how its run went."""
+    return {"steps": run["steps"], "wall_s": run["wall_s"], "rollbacks": run["rollbacks"],
+            "completed": run["failure"] is None, "failure": run["failure"]}
+
+
 def surge_front(sim: Simulation) -> float:
     fluid = sim.state.kind == FLUID
     return dam_break.front(sim.state.position[fluid], sim.scene.dx)
 
 
 def _dam_measure(scene: Scene, validation_dir: Path) -> dict:
-    import time
-
     ref = dam_break.reference(validation_dir)
-    tic = time.perf_counter()
-    run = track(scene, surge_front)
-    wall = time.perf_counter() - tic
+    run = _timed_front(scene)
     # RMS over the reference points reached (all of them unless the run failed early).
     t_scaled = run["times"] * math.sqrt(2 * dam_break.G / dam_break.A) + dam_break.TIME_SHIFT
     reached = ref[ref[:, 0] <= (t_scaled[-1] if t_scaled.size else 0.0)]
     rms = (dam_break.rms_error(run["times"], run["values"], reached)
            if reached.size else math.nan)
     return {"errors": {"front_rms": rms, "reference_points": int(reached.shape[0])},
-            "steps": run["steps"], "wall_s": wall, "rollbacks": run["rollbacks"],
-            "completed": run["failure"] is None, "failure": run["failure"]}
+            **_outcome(run)}
 
 
 def _width_cells(scene: Scene) -> float:
@@ -165,18 +176,11 @@ def _width_cells(scene: Scene) -> float:
 
 # ---- solitary wave on a beach ---------------------------------------------------------------
 def _beach_measure(scene: Scene, validation_dir: Path) -> dict:
-    import time
-
-    tic = time.perf_counter()
-    run = track(scene, surge_front)
-    wall = time.perf_counter() - tic
-    d = solitary_beach.DEPTH
-    runup = solitary_beach.runup(run["values"]) / d
+    run = _timed_front(scene)
+    runup = solitary_beach.runup(run["values"]) / solitary_beach.DEPTH
     lab = solitary_beach.laboratory(validation_dir)
     return {"errors": {"runup_error": abs(runup - lab) / lab, "runup_over_d": runup,
-                       "laboratory_over_d": lab},
-            "steps": run["steps"], "wall_s": wall, "rollbacks": run["rollbacks"],
-            "completed": run["failure"] is None, "failure": run["failure"]}
+                       "laboratory_over_d": lab}, **_outcome(run)}
 
 
 def _depth_cells(scene: Scene) -> float:
