@@ -88,9 +88,11 @@ def wall_divergence(pos, vel, is_fluid, wet, indptr, nbr, fij, volume, u_release
     """The walls' part of the divergence of each fluid particle:
         s_i = V sum_{w wet} grad_i W_iw (it points into the walls),
         u_n = V sum_{w wet} (u^n_i - u_w) . grad_i W_iw / |s_i|,
-        div_wall_i = -2 |s_i| max(u_n, -u_release)
-    (the mirrored relative velocity 2 u_n, limited for fluid leaving the wall). Walls rest,
-    u_w = 0, except the inflow buffer, which moves into the fluid as a piston."""
+        u_away = max(0, V sum_{w wet} u_w . grad_i W_iw / |s_i|),
+        div_wall_i = -2 |s_i| max(u_n, -(u_release + u_away))
+    (the mirrored relative velocity 2 u_n, limited for fluid leaving the wall faster than the
+    wall itself moves away). Walls rest, u_w = 0, except the inflow buffer, a piston: in a
+    trough it withdraws, and the water must follow it as water follows a wave maker."""
     n, dim = pos.shape
     out = np.zeros(n)
     for i in nb.prange(n):
@@ -98,6 +100,7 @@ def wall_divergence(pos, vel, is_fluid, wet, indptr, nbr, fij, volume, u_release
             continue
         norm = 0.0
         towards = 0.0
+        away = 0.0
         s = np.zeros(dim)
         for k in range(indptr[i], indptr[i + 1]):
             j = nbr[k]
@@ -107,10 +110,11 @@ def wall_divergence(pos, vel, is_fluid, wet, indptr, nbr, fij, volume, u_release
                 g = volume * wet[j] * fij[k] * (pos[i, a] - pos[j, a])
                 s[a] += g
                 towards += (vel[i, a] - vel[j, a]) * g
+                away += vel[j, a] * g
         for a in range(dim):
             norm += s[a] * s[a]
         norm = np.sqrt(norm)
-        out[i] = -2.0 * max(towards, -norm * u_release)
+        out[i] = -2.0 * max(towards, -(norm * u_release + max(away, 0.0)))
     return out
 
 

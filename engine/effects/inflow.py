@@ -263,7 +263,13 @@ class Inflow(Effect):
         # never emit a column twice. After a trough (s falling) the columns re-enter.
         emitted = self._particles(np.arange(mine["next_column"], first), s1, t1)
         mine["next_column"] = first
-        back = (st.kind == FLUID) & (self._xi(st.position) < 0.0)
+        # Fluid in the buffer's lattice slots (closer to the side than half a spacing beyond
+        # its innermost column) is taken into it: a column at a time when the buffer
+        # withdraws in a trough and a column re-enters it. (Taken as it crossed the side, one
+        # particle at a time, the water next to a withdrawing buffer got holes and spurious
+        # speeds of 1.3 m/s in a 3.4 cm/s trough; Monai at dx 0.025 m blew up at t = 4.65 s.)
+        face = s1 - (first + 0.5) * self.dx + 0.5 * self.dx
+        back = (st.kind == FLUID) & (self._xi(st.position) < face)
         fresh = self._particles(self._columns(s1), s1, t1)
         buf = st.kind == BUFFER
         if not len(emitted) and not back.any() and int(buf.sum()) == len(fresh):

@@ -171,3 +171,35 @@ def test_no_column_is_emitted_twice():
     # 12 levels below 0.06 m; columns c = 0, 1, ... cross when s = (c + 1/2) dx
     columns = int(np.floor(1.0 * sim.state.time / scene.dx - 0.5)) + 1
     assert sim.state.effects["inflow"]["emitted"] == 12 * columns
+
+
+def test_water_follows_the_buffer_out_of_a_trough():
+    # A still tank whose -x side is a wave maker drawing back: eta falls to -4 mm, so the
+    # buffer withdraws at the long-wave speed (3.4 cm/s) and columns re-enter it twice in
+    # 1.5 s. The water must follow, and each re-entering column take the water in its slot.
+    # Before, water was taken one particle at a time as it crossed the side and the holes
+    # kicked it to 1.08 m/s (0.94 sqrt(g d)); now 0.32 m/s, still about 9 times the trough's
+    # speed (the water at the foot of the withdrawing buffer is flagged free for a few steps).
+    d, dx = 0.135, 0.025
+    scene = load_scene({
+        "dimensions": 2, "domain": {"min": [0, 0], "max": [1.0, 0.3]},
+        "fluid": {"boxes": [{"min": [0, 0], "max": [1.0, d]}]}, "still_water_level": d,
+        "dx": dx, "duration": 1.5, "alpha": 0.0, "time_step": {"cfl": 0.25},
+        "effects": {"inflow": {"side": "-x", "series": [[0, 0], [0.3, -0.004], [10, -0.004]]}}})
+    particles = build_particles(scene)
+    n0 = particles.n_fluid
+    sim = Simulation(scene, State.at_rest(particles), alpha=0.0, particles=particles)
+    fastest = 0.0
+    while sim.state.time < scene.duration:
+        values = sim.step().values
+        fastest = max(fastest, values["max_speed"])
+        assert values["density_error_max"] < 0.2
+    assert fastest < 0.4 * math.sqrt(G * d)
+    mine = sim.state.effects["inflow"]
+    assert mine["emitted"] == 0 and mine["absorbed"] > 0
+    assert np.count_nonzero(sim.state.kind == FLUID) + mine["absorbed"] == n0
+    # The water's edge has followed the buffer: within a spacing and a half of its
+    # innermost column (the buffer has withdrawn 1.9 dx).
+    st = sim.state
+    edge = st.position[st.kind == FLUID, 0].min()
+    assert edge - st.position[st.kind == BUFFER, 0].max() < 1.5 * dx
