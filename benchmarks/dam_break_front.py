@@ -5,8 +5,8 @@
 
 Runs engine.validation's scene (as tests/engine/test_validation.py does for a/dx = 10 and 20)
 with the engine's watchdog, prints Z = x_front / a of the run and of the laboratory data at the
-reference times T (T of the run shifted by dam_break.TIME_SHIFT) and the RMS, and writes them
-as JSON.
+reference times T (T of the run shifted by dam_break.TIME_SHIFT) and the RMS, the same for the
+residual height at the back wall (Table 6), and writes them as JSON.
 """
 
 from __future__ import annotations
@@ -33,20 +33,29 @@ def main(argv: list[str] | None = None) -> int:
 
     scene = cases.dam_break_scene(2, args.width_over_dx, h_over_dx=args.h_over_dx)
     tic = time.perf_counter()
-    run = cases.track(scene, cases.surge_front)
+    run = cases.track(scene, cases.front_and_height)
     wall = time.perf_counter() - tic
+    fronts, heights = run["values"][:, 0], run["values"][:, 1]
     ref = dam_break.reference(DEFAULT_VALIDATION)
-    z = dam_break.front_at_reference(run["times"], run["values"], ref)
-    rms = dam_break.rms_error(run["times"], run["values"], ref)
+    href = dam_break.height_reference(DEFAULT_VALIDATION)
+    z = dam_break.front_at_reference(run["times"], fronts, ref)
+    h = dam_break.height_at_reference(run["times"], heights, href)
+    rms = dam_break.rms_error(run["times"], fronts, ref)
+    h_rms = dam_break.height_rms_error(run["times"], heights, href)
     for (t_ref, z_ref), z_run in zip(ref, z, strict=True):
         print(f"T = {t_ref:.2f}: Z lab {z_ref:.3f}, run {z_run:.3f} ({z_run - z_ref:+.3f})")
-    print(f"a/dx = {args.width_over_dx}, h = {args.h_over_dx} dx: RMS {rms:.4f}, "
-          f"{run['steps']} steps, {run['rollbacks']} rollbacks, {wall:.1f} s wall"
+    for (tau_ref, h_ref), h_run in zip(href, h, strict=True):
+        print(f"tau = {tau_ref:.2f}: H lab {h_ref:.3f}, run {h_run:.3f} ({h_run - h_ref:+.3f})")
+    print(f"a/dx = {args.width_over_dx}, h = {args.h_over_dx} dx: front RMS {rms:.4f}, "
+          f"residual height RMS {h_rms:.4f}, {run['steps']} steps, {run['rollbacks']} "
+          f"rollbacks, {wall:.1f} s wall"
           + (f", failed: {run['failure']}" if run["failure"] else ""))
     out = {"width_over_dx": args.width_over_dx, "h_over_dx": args.h_over_dx, "rms": rms,
+           "height_rms": h_rms,
            "steps": run["steps"], "rollbacks": run["rollbacks"], "failure": run["failure"],
            "wall_s": wall, "T": ref[:, 0].tolist(), "Z_lab": ref[:, 1].tolist(),
-           "Z_run": z.tolist()}
+           "Z_run": z.tolist(), "tau": href[:, 0].tolist(), "H_lab": href[:, 1].tolist(),
+           "H_run": h.tolist()}
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(out, indent=1))
     return 0

@@ -108,7 +108,7 @@ def _speed_limit(scene: Scene, state: State) -> float:
     return SPEED_FACTOR * math.sqrt(2.0 * g * height) + 1.0
 
 
-def track(scene: Scene, sample: Callable[[Simulation], float]) -> dict:
+def track(scene: Scene, sample: Callable[[Simulation], float | tuple[float, ...]]) -> dict:
     """Step the scene with the engine's watchdog (as engine.run does, frames off); `sample`
     after every standing step. Returns times, samples, steps, rollbacks and the failure."""
     particles = build_particles(scene)
@@ -137,12 +137,12 @@ def track(scene: Scene, sample: Callable[[Simulation], float]) -> dict:
             "rollbacks": len(watchdog.events), "failure": failure}
 
 
-def _timed_front(scene: Scene) -> dict:
-    """track() of the scene's water front (surge_front), with its wall time as "wall_s"."""
+def _timed(scene: Scene, sample: Callable[[Simulation], float | tuple[float, ...]]) -> dict:
+    """track() of the scene with its wall time as "wall_s"."""
     import time
 
     tic = time.perf_counter()
-    run = track(scene, surge_front)
+    run = track(scene, sample)
     run["wall_s"] = time.perf_counter() - tic
     return run
 
@@ -158,16 +158,29 @@ def surge_front(sim: Simulation) -> float:
     return dam_break.front(sim.state.position[fluid], sim.scene.dx)
 
 
+def front_and_height(sim: Simulation) -> tuple[float, float]:
+    """The surge front and the residual height at the back wall (engine.validation.dam_break)."""
+    fluid = sim.state.position[sim.state.kind == FLUID]
+    return (dam_break.front(fluid, sim.scene.dx),
+            dam_break.residual_height(fluid, sim.scene.dx))
+
+
 def _dam_measure(scene: Scene, validation_dir: Path) -> dict:
     ref = dam_break.reference(validation_dir)
-    run = _timed_front(scene)
+    href = dam_break.height_reference(validation_dir)
+    run = _timed(scene, front_and_height)
+    samples = run["values"].reshape(-1, 2)
     # RMS over the reference points reached (all of them unless the run failed early).
     t_scaled = run["times"] * math.sqrt(2 * dam_break.G / dam_break.A) + dam_break.TIME_SHIFT
-    reached = ref[ref[:, 0] <= (t_scaled[-1] if t_scaled.size else 0.0)]
-    rms = (dam_break.rms_error(run["times"], run["values"], reached)
+    t_end = t_scaled[-1] if t_scaled.size else 0.0
+    reached = ref[ref[:, 0] <= t_end]
+    h_reached = href[href[:, 0] * math.sqrt(2) <= t_end]
+    rms = (dam_break.rms_error(run["times"], samples[:, 0], reached)
            if reached.size else math.nan)
-    return {"errors": {"front_rms": rms, "reference_points": int(reached.shape[0])},
-            **_outcome(run)}
+    h_rms = (dam_break.height_rms_error(run["times"], samples[:, 1], h_reached)
+             if h_reached.size else math.nan)
+    return {"errors": {"front_rms": rms, "reference_points": int(reached.shape[0]),
+                       "height_rms": h_rms}, **_outcome(run)}
 
 
 def _width_cells(scene: Scene) -> float:
@@ -176,7 +189,7 @@ def _width_cells(scene: Scene) -> float:
 
 # ---- solitary wave on a beach ---------------------------------------------------------------
 def _beach_measure(scene: Scene, validation_dir: Path) -> dict:
-    run = _timed_front(scene)
+    run = _timed(scene, surge_front)
     runup = solitary_beach.runup(run["values"]) / solitary_beach.DEPTH
     lab = solitary_beach.laboratory(validation_dir)
     return {"errors": {"runup_error": abs(runup - lab) / lab, "runup_over_d": runup,

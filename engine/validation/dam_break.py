@@ -9,6 +9,10 @@ The front is the largest x of a fluid particle with at least two other fluid par
 took a finite time to open; the simulated T is shifted by TIME_SHIFT = 0.15 (within the
 0.1-0.2 used in published comparisons, see shared/validation/README.md), a fixed value, not
 fitted per run.
+
+The same experiment's residual column (Table 6: the water height H = h / 2a at the back wall
+against tau = t sqrt(g/a) = T / sqrt 2) is a second measure over the same T <= 3, on the same
+shifted clock. The height at the wall is the top of the fluid within dx of it, plus dx / 2.
 """
 
 from __future__ import annotations
@@ -48,10 +52,23 @@ def front(position: np.ndarray, dx: float) -> float:
     return float(position[counts >= 3, 0].max())
 
 
+def residual_height(position: np.ndarray, dx: float) -> float:
+    at_wall = position[position[:, 0] < dx]
+    return float(at_wall[:, 1].max()) + 0.5 * dx if len(at_wall) else 0.0
+
+
 def reference(validation_dir: Path) -> np.ndarray:
+    """Table 2: (T, Z) for T <= T_MAX."""
     data = np.loadtxt(validation_dir / "dam_break" / "MartinMoyce1952_n2eq2_Table2_surge_front.csv",
                       delimiter=",", comments="#", skiprows=5)
     return data[data[:, 0] <= T_MAX]
+
+
+def height_reference(validation_dir: Path) -> np.ndarray:
+    """Table 6: (tau, H) over the same T <= T_MAX."""
+    path = validation_dir / "dam_break" / "MartinMoyce1952_n2eq2_Table6_residual_height.csv"
+    data = np.loadtxt(path, delimiter=",", comments="#", skiprows=4)
+    return data[data[:, 0] * math.sqrt(2) <= T_MAX]
 
 
 def front_at_reference(times: np.ndarray, fronts: np.ndarray, ref: np.ndarray) -> np.ndarray:
@@ -60,7 +77,21 @@ def front_at_reference(times: np.ndarray, fronts: np.ndarray, ref: np.ndarray) -
     return np.interp(ref[:, 0], t_scaled, fronts / A)
 
 
+def height_at_reference(times: np.ndarray, heights: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    """H_sim at the reference times tau, on the front's shifted clock."""
+    tau_scaled = (times * math.sqrt(2 * G / A) + TIME_SHIFT) / math.sqrt(2)
+    return np.interp(ref[:, 0], tau_scaled, heights / (2 * A))
+
+
 def rms_error(times: np.ndarray, fronts: np.ndarray, ref: np.ndarray) -> float:
     """RMS of Z_sim(T) - Z_ref(T) at the reference times."""
-    z = front_at_reference(times, fronts, ref)
-    return float(np.sqrt(np.mean((z - ref[:, 1]) ** 2)))
+    return _rms(front_at_reference(times, fronts, ref), ref)
+
+
+def height_rms_error(times: np.ndarray, heights: np.ndarray, ref: np.ndarray) -> float:
+    """RMS of H_sim(tau) - H_ref(tau) at the reference times."""
+    return _rms(height_at_reference(times, heights, ref), ref)
+
+
+def _rms(simulated: np.ndarray, ref: np.ndarray) -> float:
+    return float(np.sqrt(np.mean((simulated - ref[:, 1]) ** 2)))

@@ -2,8 +2,9 @@
 
 Both still tanks hold the acceptance bounds for the 5 s asked for (from the exact lattice: a
 tank jittered by 0.01 dx still blows up at about 3 s, docs/engine.md). Known shortfall: the
-dam break at a/dx = 40 runs (h = 1.2 dx) but its error is above a/dx = 20's. The tests assert
-what holds.
+dam break's surge front at a/dx = 40 runs (h = 1.2 dx) but its error is above a/dx = 20's
+(the front's tip runs ahead of the laboratory's); the residual column at the back wall falls
+with dx at every rung. The tests assert what holds.
 """
 
 import math
@@ -35,26 +36,31 @@ def test_still_tank_stays_still_for_5_s(dim: int, cells: int, depth_cells: int,
     assert m["drift_last_half_dx"] < 0.05  # no drift of the surface over the last half
 
 
-def run_dam_break(width_over_dx: int) -> tuple[np.ndarray, np.ndarray, int]:
+def run_dam_break(width_over_dx: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
     scene = dam_break.scene(width_over_dx)
     sim = Simulation(scene, State.at_rest(build_particles(scene)), alpha=0.0)
-    times, fronts = [], []
+    times, fronts, heights = [], [], []
     while sim.state.time < scene.duration - 1e-9:
         values = sim.step(dt_cap=scene.duration - sim.state.time).values
         assert math.isfinite(values["max_speed"]) and values["n_outside"] == 0
         assert values["n_fluid"] == 2 * width_over_dx**2
-        fluid = sim.state.kind == FLUID
+        fluid = sim.state.position[sim.state.kind == FLUID]
         times.append(sim.state.time)
-        fronts.append(dam_break.front(sim.state.position[fluid], scene.dx))
-    return np.array(times), np.array(fronts), sim.state.step
+        fronts.append(dam_break.front(fluid, scene.dx))
+        heights.append(dam_break.residual_height(fluid, scene.dx))
+    return np.array(times), np.array(fronts), np.array(heights), sim.state.step
 
 
-def test_dam_break_surge_front_converges(validation_dir) -> None:
-    ref = dam_break.reference(validation_dir)
-    errors = {}
+def test_dam_break_surge_front_and_residual_column_converge(validation_dir) -> None:
+    ref, href = dam_break.reference(validation_dir), dam_break.height_reference(validation_dir)
+    errors, height_errors = {}, {}
     for res in (10, 20):
-        times, fronts, _ = run_dam_break(res)
+        times, fronts, heights, _ = run_dam_break(res)
         errors[res] = dam_break.rms_error(times, fronts, ref)
-    # Measured: 0.227 at a/dx = 10, 0.044 at a/dx = 20 (T shifted by 0.15 for the gate).
+        height_errors[res] = dam_break.height_rms_error(times, heights, href)
+    # Measured: front 0.227 at a/dx = 10, 0.044 at a/dx = 20 (T shifted by 0.15 for the gate);
+    # residual height H = h / 2a at the back wall 0.061 and 0.058 (0.045 at 40, 0.042 at 80).
     assert errors[20] < errors[10]
     assert errors[20] < 0.08
+    assert height_errors[20] < height_errors[10]
+    assert height_errors[20] < 0.06
