@@ -6,8 +6,12 @@
   plus ACTIVE_MARGIN spacings, engine.simulation), the box growing with the
   flow (the distance covered at the flow speed below; the water thinning as it spreads) for
   moving water, averaged over the run;
-  for terrain scenes every wall times the share of terrain columns within that reach of water
-  (from a 160-column sample of the height field).
+  for terrain scenes up to EXACT_TERRAIN_PARTICLES particles, the engine's own particles are
+  built and counted (the total, and the walls within the active reach of the water at the
+  start, as the engine's first step takes them); above that, every wall times the share of
+  terrain columns within that reach of water (from a 160-column sample of the height field),
+  which counted Monai's walls under the tank floor and twice its active set (66,698 against
+  33,938 at dx 0.05 m; 306,335 against 168,264 at 0.025 m).
 - Steps: the engine's dt = min(C_cfl h / u, C_f sqrt(h / g), C_visc h^2 / nu, max) integrated
   over the run with u(t) = min(c g t, u_max), u_max = k sqrt(2 g H_drop): H_drop is how far the
   water's top is above its level at rest; k is the ladder's median max speed over
@@ -39,6 +43,9 @@ from service.cost_model import MODEL_PATH, CostModel, error_band, load_model
 # neighbours of 2-D).
 BYTES_PER_PARTICLE = {2: 1_000, 3: 4_000}
 TIME_SAMPLES = 9  # over the run, for the mean active count of a moving scene
+# Terrain scenes up to this many particles (by the engine's count) are built and counted
+# exactly: 0.7 s for Monai's 261k at dx 0.025 m.
+EXACT_TERRAIN_PARTICLES = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -250,6 +257,17 @@ def _error_case(scene: Scene, flowing: bool, bands: dict) -> str | None:
     return None
 
 
+def terrain_counts(scene: Scene) -> tuple[int, int]:
+    """(all particles, particles in the first step) of a terrain scene, from its built
+    particles (engine.particles, engine.active)."""
+    from engine import active
+    from engine.particles import FLUID, build_particles
+
+    particles = build_particles(scene, EXACT_TERRAIN_PARTICLES)
+    near = active.near_fluid(particles.position, particles.kind == FLUID, active_reach(scene))
+    return len(particles.kind), int(np.count_nonzero(near))
+
+
 def estimate(scene: Scene, model: CostModel | None = None) -> Estimate:
     model = model or _model()
     n = particle_count(scene)
@@ -257,7 +275,11 @@ def estimate(scene: Scene, model: CostModel | None = None) -> Estimate:
     u_max = flow_speed(scene, model)
     ramp = model.fit.get("flow_ramp", 1.0)
     steps_f = min(expected_steps(scene, u_max, ramp), 1e15)
-    active = min(float(n), active_particles(scene, float(n), u_max, ramp))
+    if scene.terrain is not None and n <= EXACT_TERRAIN_PARTICLES:
+        n, first = terrain_counts(scene)
+        active = float(first)
+    else:
+        active = min(float(n), active_particles(scene, float(n), u_max, ramp))
     effects = sorted(k for k, v in scene.effects if v is not None)
     wall = model.predict(d, active, steps_f, flowing=u_max > 0, effects=effects,
                          amg=uses_amg(scene, active), alpha_auto=scene.alpha == "auto")

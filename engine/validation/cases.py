@@ -175,12 +175,13 @@ def _dam_measure(scene: Scene, validation_dir: Path) -> dict:
     t_end = t_scaled[-1] if t_scaled.size else 0.0
     reached = ref[ref[:, 0] <= t_end]
     h_reached = href[href[:, 0] * math.sqrt(2) <= t_end]
-    rms = (dam_break.rms_error(run["times"], samples[:, 0], reached)
-           if reached.size else math.nan)
-    h_rms = (dam_break.height_rms_error(run["times"], samples[:, 1], h_reached)
-             if h_reached.size else math.nan)
-    return {"errors": {"front_rms": rms, "reference_points": int(reached.shape[0]),
-                       "height_rms": h_rms}, **_outcome(run)}
+    errors = {"front_rms": (dam_break.rms_error(run["times"], samples[:, 0], reached)
+                            if reached.size else math.nan),
+              "reference_points": int(reached.shape[0])}
+    if h_reached.size:  # a short run may end before the first height point
+        errors["height_rms"] = dam_break.height_rms_error(run["times"], samples[:, 1],
+                                                          h_reached)
+    return {"errors": errors, **_outcome(run)}
 
 
 def _width_cells(scene: Scene) -> float:

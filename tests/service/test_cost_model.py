@@ -115,6 +115,22 @@ def test_still_water_steps_follow_the_engine_time_step() -> None:
     assert n > 0.5 * dam.duration * u / (0.25 * dam.h)
 
 
+def test_terrain_estimate_counts_what_the_first_step_holds(tmp_path: Path) -> None:
+    # The demo terrain (small): the estimate's particles and particles in a step are the
+    # engine's own, not the share estimate (which counted walls under the tank floor and
+    # twice Monai's active set: 66,698 against 33,938 at dx 0.05 m).
+    from engine.particles import build_particles
+    from engine.simulation import Simulation, State
+    from engine.terrain.demo import write_demo
+
+    scene = load_scene(json.loads(write_demo(tmp_path, "small").read_text()))
+    est = estimate(scene, load_model())
+    particles = build_particles(scene)
+    sim = Simulation(scene, State.at_rest(particles), alpha=0.0, particles=particles)
+    assert est.particles == len(particles.kind)
+    assert est.active_particles == sim.n_active
+
+
 def test_cli_bench_accuracy_quick_writes_valid_json(tmp_path: Path) -> None:
     out = tmp_path / "acc"
     proc = subprocess.run([sys.executable, "-m", "service", "bench", "accuracy", "--quick",
