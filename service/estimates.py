@@ -105,18 +105,23 @@ def water_depth(scene: Scene) -> float:
 
 
 def flow_speed(scene: Scene, model: CostModel) -> float:
-    """u_max: k sqrt(2 g H_drop) for falling water, the inflow's speed when given; 0 at rest."""
+    """u_max: k sqrt(2 g H_drop) for falling water; for an inflow its stream speed plus
+    sqrt(g height) when given, else the largest water speed of its record (a wave's particle
+    velocity, not its celerity: Monai's record moves water at 0.13 m/s, and its runs step at
+    the force bound, 2,063 steps at dx 0.025 m where the celerity predicted 4,848); 0 at rest."""
     speed = 0.0
     drop = water_drop(scene)
     if drop > scene.dx:
         speed = model.fit.get("flow_speed_factor", 1.0) * math.sqrt(2 * _g(scene) * drop)
-    inflow = getattr(scene.effects, "inflow", None)
+    inflow = scene.effects.inflow
     if inflow is not None:
-        u = getattr(inflow, "velocity", None)
-        eta = getattr(inflow, "height", None)
-        if u is None:  # long-wave speed of the inflow's water
-            u = math.sqrt(_g(scene) * max(water_depth(scene), scene.dx))
-        speed = max(speed, abs(u) + math.sqrt(_g(scene) * max(eta or 0.0, 0.0)))
+        if inflow.velocity is not None:
+            speed = max(speed, abs(inflow.velocity)
+                        + math.sqrt(_g(scene) * max(inflow.height or 0.0, 0.0)))
+        else:
+            from engine.effects.inflow import peak_velocity
+
+            speed = max(speed, peak_velocity(scene, max(water_depth(scene), scene.dx)))
     return speed
 
 

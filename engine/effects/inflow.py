@@ -154,6 +154,11 @@ class _Record:
         return float(np.interp(t, self.t, self.s))
 
 
+def peak_velocity(scene: Scene, depth: float) -> float:
+    """The largest |u| of the scene's inflow record at a side `depth` deep."""
+    return _Record(scene, depth).u_max
+
+
 def _long_wave_velocity(eta: np.ndarray, depth: float, g: float) -> np.ndarray:
     return 2.0 * (np.sqrt(g * np.maximum(depth + eta, 0.0)) - math.sqrt(g * depth))
 

@@ -131,6 +131,25 @@ def test_terrain_estimate_counts_what_the_first_step_holds(tmp_path: Path) -> No
     assert est.active_particles == sim.n_active
 
 
+def test_wave_inflow_steps_at_the_speed_of_its_water_not_its_celerity(tmp_path: Path) -> None:
+    # A 4 mm trough drawn through an inflow side: the water moves at 3.4 cm/s and the run
+    # steps at the force bound. The estimate used the long-wave celerity (1.15 m/s) and
+    # predicted 2.35x Monai's steps at dx 0.025 m.
+    import engine
+
+    scene = load_scene({
+        "dimensions": 2, "domain": {"min": [0, 0], "max": [1.0, 0.3]},
+        "fluid": {"boxes": [{"min": [0, 0], "max": [1.0, 0.135]}]}, "still_water_level": 0.135,
+        "dx": 0.025, "duration": 1.5, "alpha": 0.0, "time_step": {"cfl": 0.25},
+        "effects": {"inflow": {"side": "-x", "series": [[0, 0], [0.3, -0.004], [10, -0.004]]}},
+        "outputs": {"frames": [], "images": False}})
+    est = estimate(scene, load_model())
+    trough_speed = 2 * (math.sqrt(9.81 * 0.135) - math.sqrt(9.81 * 0.131))  # long-wave theory
+    assert est.flow_speed == pytest.approx(trough_speed, rel=1e-6)
+    measured = engine.run(scene, tmp_path).report["steps"]
+    assert est.steps == pytest.approx(measured, rel=0.1)
+
+
 def test_cli_bench_accuracy_quick_writes_valid_json(tmp_path: Path) -> None:
     out = tmp_path / "acc"
     proc = subprocess.run([sys.executable, "-m", "service", "bench", "accuracy", "--quick",
