@@ -1,0 +1,127 @@
+"""A long wave over a shoaling shelf in 2-D, Monai's cross-shore section: how fine a lattice the
+wave needs to arrive.
+
+    /work/venv/bin/python benchmarks/shelf_wave.py [--dx 0.025,0.0125,0.00625]
+        [--wave solitary|monai] [--out runs/shelf_wave.json]
+
+Scene: still water 0.135 m deep (Monai's depth at its wave maker) over a flat bed to x = 0.5 m,
+then a staircase of obstacle steps rising to 0.03 m of water at x = 4 m (Monai's shelf is 1-4 cm
+deep over x = 3-4.5 m), flat to a wall at 4.6 m; the wave enters at x = 0 through the inflow
+effect: a solitary wave of 1 cm (crest at the side at k c t = 2.5) or Monai's laboratory input
+record. Gauges at x = 1, 2, 3, 3.9 m: the incident crest (the largest eta within 1 s, 1.5 s for
+the record, of the linear long-wave arrival, so that the reflection from the wall is not taken)
+against the linear arrival t_0 + int dx / sqrt(g (h(x) + A)), and its height.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import tempfile
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.append(str(ROOT))  # after PYTHONPATH, so another checkout can be measured
+
+import engine  # noqa: E402
+
+DEEP, SHALLOW = 0.135, 0.03
+TOE, TOP, LENGTH = 0.5, 4.0, 4.6
+AMPLITUDE = 0.01
+GAUGES = (1.0, 2.0, 3.0, 3.9)
+RECORD = ROOT.parent / "shared" / "validation" / "monai_valley" / "MonaiValley_InputWave.txt"
+RECORD_CREST = 12.25  # s, the record's largest eta at x = 0
+G = 9.81
+
+
+def bed(x: np.ndarray) -> np.ndarray:
+    return np.clip((x - TOE) / (TOP - TOE), 0.0, 1.0) * (DEEP - SHALLOW)
+
+
+def solitary_crest_time() -> float:
+    c = math.sqrt(G * (DEEP + AMPLITUDE))
+    return 2.5 / (math.sqrt(3 * AMPLITUDE / (4 * DEEP**3)) * c)
+
+
+def scene(dx: float, wave: str) -> dict:
+    # Step k (top at (k + 1) dx) starts where the slope reaches (k + 1/2) dx.
+    rise = DEEP - SHALLOW
+    steps = [{"min": [TOE + (k + 0.5) * dx / rise * (TOP - TOE), 0.0],
+              "max": [LENGTH, (k + 1) * dx]} for k in range(int(rise / dx + 1e-9))]
+    if wave == "solitary":
+        inflow = {"side": "-x", "solitary": {"amplitude": AMPLITUDE, "depth": DEEP,
+                                             "crest_time": solitary_crest_time()}}
+        duration = solitary_crest_time() + 7.0
+    else:
+        inflow = {"side": "-x", "file": str(RECORD)}
+        duration = 22.0
+    return {"version": 1, "name": f"shelf-{wave}", "dimensions": 2,
+            "domain": {"min": [0, 0], "max": [LENGTH, 0.25]},
+            "fluid": {"boxes": [{"min": [0, 0], "max": [LENGTH, DEEP]}]},
+            "obstacles": {"boxes": steps}, "still_water_level": DEEP,
+            "dx": dx, "duration": duration, "alpha": 0.0, "time_step": {"cfl": 0.25},
+            "effects": {"inflow": inflow, "gauges": {
+                "points": [{"name": f"x{x}", "at": [x]} for x in GAUGES], "interval": 0.02}},
+            "outputs": {"frames": [], "images": False}}
+
+
+def linear_arrival(x: float, wave: str) -> float:
+    xs = np.linspace(0.0, x, 2001)
+    slowness = 1.0 / np.sqrt(G * (DEEP - bed(xs) + AMPLITUDE))
+    start = solitary_crest_time() if wave == "solitary" else RECORD_CREST
+    return start + float(np.sum(0.5 * (slowness[1:] + slowness[:-1]) * np.diff(xs)))
+
+
+def measure(dx: float, wave: str) -> dict:
+    out = tempfile.mkdtemp(prefix="runup-shelf-")
+    try:
+        report = engine.run(scene(dx, wave), out).report
+    except engine.SimulationError as exc:
+        return {"dx": dx, "failed": str(exc)}
+    with h5py.File(Path(out) / "result.h5", "r") as f:
+        t = f["effects/gauges/time"][()]
+        eta = f["effects/gauges/eta"][()] - DEEP  # the gauges read the surface's height
+    window = 1.0 if wave == "solitary" else 1.5
+    gauges = []
+    for i, x in enumerate(GAUGES):
+        linear = linear_arrival(x, wave)
+        near = (t > linear - window) & (t < linear + window)
+        k = int(np.argmax(eta[near, i]))
+        gauges.append({"x": x, "crest_s": float(t[near][k]), "linear_s": linear,
+                       "late_s": float(t[near][k] - linear), "height_m": float(eta[near, i][k])})
+    return {"dx": dx, "shallow_over_dx": SHALLOW / dx, "amplitude_over_dx": AMPLITUDE / dx,
+            "steps": report["steps"], "wall_s": report["wall_s"],
+            "max_speed": report["max_speed"], "gauges": gauges}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--dx", default="0.025,0.0125,0.00625")
+    ap.add_argument("--wave", choices=("solitary", "monai"), default="solitary")
+    ap.add_argument("--out", type=Path, default=ROOT / "runs" / "shelf_wave.json")
+    args = ap.parse_args(argv)
+    rows = []
+    for dx in (float(v) for v in args.dx.split(",")):
+        row = measure(dx, args.wave)
+        rows.append(row)
+        if "failed" in row:
+            print(f"dx {dx}: failed: {row['failed']}")
+            continue
+        print(f"dx {dx} (shelf {row['shallow_over_dx']:.1f} dx, wave {row['amplitude_over_dx']:.1f}"
+              f" dx): {row['steps']} steps, {row['wall_s']:.0f} s, largest speed "
+              f"{row['max_speed']:.2f} m/s")
+        for g in row["gauges"]:
+            print(f"  x = {g['x']} m: crest at {g['crest_s']:.2f} s (linear {g['linear_s']:.2f}, "
+                  f"{g['late_s']:+.2f}), {100 * g['height_m']:.2f} cm")
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps({"wave": args.wave, "rows": rows}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
