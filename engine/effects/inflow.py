@@ -273,7 +273,7 @@ class Inflow(Effect):
         # withdraws in a trough and a column re-enters it. (Taken as it crossed the side, one
         # particle at a time, the water next to a withdrawing buffer got holes and spurious
         # speeds of 1.3 m/s in a 3.4 cm/s trough; Monai at dx 0.025 m blew up at t = 4.65 s.)
-        face = s1 - (first + 0.5) * self.dx + 0.5 * self.dx
+        face = s1 - first * self.dx  # the innermost column is at xi = s - (first + 1/2) dx
         back = (st.kind == FLUID) & (self._xi(st.position) < face)
         fresh = self._particles(self._columns(s1), s1, t1)
         buf = st.kind == BUFFER
