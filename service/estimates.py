@@ -6,12 +6,12 @@
   plus ACTIVE_MARGIN spacings, engine.simulation), the box growing with the
   flow (the distance covered at the flow speed below; the water thinning as it spreads) for
   moving water, averaged over the run;
-  for terrain scenes up to EXACT_TERRAIN_PARTICLES particles, the engine's own particles are
-  built and counted (the total, and the walls within the active reach of the water at the
-  start, as the engine's first step takes them); above that, every wall times the share of
-  terrain columns within that reach of water (from a 160-column sample of the height field),
-  which counted Monai's walls under the tank floor and twice its active set (66,698 against
-  33,938 at dx 0.05 m; 306,335 against 168,264 at 0.025 m).
+  for terrain scenes up to EXACT_TERRAIN_PARTICLES particles, the engine's own simulation is
+  set up and counted (the total, and the particles its first step takes); above that,
+  every wall times the share of terrain columns within that reach of water (from a
+  160-column sample of the height field), which counted Monai's walls under the tank floor
+  and twice its active set (66,698 against 34,550 at dx 0.05 m; 306,335 against 170,304 at
+  0.025 m).
 - Steps: the engine's dt = min(C_cfl h / u, C_f sqrt(h / g), C_visc h^2 / nu, max) integrated
   over the run with u(t) = min(c g t, u_max), u_max = k sqrt(2 g H_drop): H_drop is how far the
   water's top is above its level at rest; k is the ladder's median max speed over
@@ -43,8 +43,8 @@ from service.cost_model import MODEL_PATH, CostModel, error_band, load_model
 # neighbours of 2-D).
 BYTES_PER_PARTICLE = {2: 1_000, 3: 4_000}
 TIME_SAMPLES = 9  # over the run, for the mean active count of a moving scene
-# Terrain scenes up to this many particles (by the engine's count) are built and counted
-# exactly: 0.7 s for Monai's 261k at dx 0.025 m.
+# Terrain scenes up to this many particles (by the engine's count) are set up and counted
+# exactly: 0.9 s for Monai's 261k at dx 0.025 m.
 EXACT_TERRAIN_PARTICLES = 1_000_000
 
 
@@ -263,14 +263,15 @@ def _error_case(scene: Scene, flowing: bool, bands: dict) -> str | None:
 
 
 def terrain_counts(scene: Scene) -> tuple[int, int]:
-    """(all particles, particles in the first step) of a terrain scene, from its built
-    particles (engine.particles, engine.active)."""
-    from engine import active
-    from engine.particles import FLUID, build_particles
+    """(all particles, particles in the first step) of a terrain scene: the engine's own
+    simulation set up at t = 0 (its effects attached, an inflow's buffer included), no step
+    taken."""
+    from engine.particles import build_particles
+    from engine.simulation import Simulation, State
 
     particles = build_particles(scene, EXACT_TERRAIN_PARTICLES)
-    near = active.near_fluid(particles.position, particles.kind == FLUID, active_reach(scene))
-    return len(particles.kind), int(np.count_nonzero(near))
+    sim = Simulation(scene, State.at_rest(particles), alpha=0.0, particles=particles)
+    return len(sim.state.kind), sim.n_active
 
 
 def estimate(scene: Scene, model: CostModel | None = None) -> Estimate:

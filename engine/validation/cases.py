@@ -171,8 +171,7 @@ def _dam_measure(scene: Scene, validation_dir: Path) -> dict:
     run = _timed(scene, front_and_height)
     samples = run["values"].reshape(-1, 2)
     # RMS over the reference points reached (all of them unless the run failed early).
-    t_scaled = run["times"] * math.sqrt(2 * dam_break.G / dam_break.A) + dam_break.TIME_SHIFT
-    t_end = t_scaled[-1] if t_scaled.size else 0.0
+    t_end = dam_break.laboratory_clock(run["times"][-1]) if run["times"].size else 0.0
     reached = ref[ref[:, 0] <= t_end]
     h_reached = href[href[:, 0] * math.sqrt(2) <= t_end]
     errors = {"front_rms": (dam_break.rms_error(run["times"], samples[:, 0], reached)

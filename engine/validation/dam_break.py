@@ -71,16 +71,19 @@ def height_reference(validation_dir: Path) -> np.ndarray:
     return data[data[:, 0] * math.sqrt(2) <= T_MAX]
 
 
+def laboratory_clock(times: np.ndarray) -> np.ndarray:
+    """T of the laboratory for simulated times t: t sqrt(2g/a) + TIME_SHIFT (tau = T / sqrt 2)."""
+    return times * math.sqrt(2 * G / A) + TIME_SHIFT
+
+
 def front_at_reference(times: np.ndarray, fronts: np.ndarray, ref: np.ndarray) -> np.ndarray:
-    """Z_sim at the reference times T, with T_sim = t sqrt(2g/a) + shift."""
-    t_scaled = times * math.sqrt(2 * G / A) + TIME_SHIFT
-    return np.interp(ref[:, 0], t_scaled, fronts / A)
+    """Z_sim at the reference times T."""
+    return np.interp(ref[:, 0], laboratory_clock(times), fronts / A)
 
 
 def height_at_reference(times: np.ndarray, heights: np.ndarray, ref: np.ndarray) -> np.ndarray:
     """H_sim at the reference times tau, on the front's shifted clock."""
-    tau_scaled = (times * math.sqrt(2 * G / A) + TIME_SHIFT) / math.sqrt(2)
-    return np.interp(ref[:, 0], tau_scaled, heights / (2 * A))
+    return np.interp(ref[:, 0], laboratory_clock(times) / math.sqrt(2), heights / (2 * A))
 
 
 def rms_error(times: np.ndarray, fronts: np.ndarray, ref: np.ndarray) -> float:
