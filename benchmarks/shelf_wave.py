@@ -4,7 +4,8 @@ wave needs to arrive.
     /work/venv/bin/python benchmarks/shelf_wave.py [--dx 0.025,0.0125,0.00625]
         [--wave solitary|monai] [--out runs/shelf_wave.json]
 
-Scene: still water 0.135 m deep (Monai's depth at its wave maker) over a flat bed to x = 0.5 m,
+Scene: still water 0.135 m deep (Monai's depth at its wave maker; on the lattice, the nearest whole
+number of spacings: 0.125 m at dx 0.025 m, 0.1375 m at 0.0125 m) over a flat bed to x = 0.5 m,
 then a staircase of obstacle steps rising to 0.03 m of water at x = 4 m (Monai's shelf is 1-4 cm
 deep over x = 3-4.5 m), flat to a wall at 4.6 m; the wave enters at x = 0 through the inflow
 effect: a solitary wave of 1 cm (crest at the side at k c t = 2.5) or Monai's laboratory input
@@ -39,41 +40,48 @@ RECORD_CREST = 12.25  # s, the record's largest eta at x = 0
 G = 9.81
 
 
-def bed(x: np.ndarray) -> np.ndarray:
-    return np.clip((x - TOE) / (TOP - TOE), 0.0, 1.0) * (DEEP - SHALLOW)
+def lattice_depth(dx: float) -> float:
+    """The depth the water has on the lattice: the fluid box fills whole rows, so a depth of
+    5.4 dx stands at 5 dx; still level and wave are taken from there."""
+    return max(round(DEEP / dx), 1) * dx
 
 
-def solitary_crest_time() -> float:
-    c = math.sqrt(G * (DEEP + AMPLITUDE))
-    return 2.5 / (math.sqrt(3 * AMPLITUDE / (4 * DEEP**3)) * c)
+def bed(x: np.ndarray, depth: float) -> np.ndarray:
+    return np.clip((x - TOE) / (TOP - TOE), 0.0, 1.0) * (depth - SHALLOW)
+
+
+def solitary_crest_time(depth: float) -> float:
+    c = math.sqrt(G * (depth + AMPLITUDE))
+    return 2.5 / (math.sqrt(3 * AMPLITUDE / (4 * depth**3)) * c)
 
 
 def scene(dx: float, wave: str) -> dict:
     # Step k (top at (k + 1) dx) starts where the slope reaches (k + 1/2) dx.
-    rise = DEEP - SHALLOW
+    depth = lattice_depth(dx)
+    rise = depth - SHALLOW
     steps = [{"min": [TOE + (k + 0.5) * dx / rise * (TOP - TOE), 0.0],
               "max": [LENGTH, (k + 1) * dx]} for k in range(int(rise / dx + 1e-9))]
     if wave == "solitary":
-        inflow = {"side": "-x", "solitary": {"amplitude": AMPLITUDE, "depth": DEEP,
-                                             "crest_time": solitary_crest_time()}}
-        duration = solitary_crest_time() + 7.0
+        inflow = {"side": "-x", "solitary": {"amplitude": AMPLITUDE, "depth": depth,
+                                             "crest_time": solitary_crest_time(depth)}}
+        duration = solitary_crest_time(depth) + 7.0
     else:
         inflow = {"side": "-x", "file": str(RECORD)}
         duration = 22.0
     return {"version": 1, "name": f"shelf-{wave}", "dimensions": 2,
             "domain": {"min": [0, 0], "max": [LENGTH, 0.25]},
-            "fluid": {"boxes": [{"min": [0, 0], "max": [LENGTH, DEEP]}]},
-            "obstacles": {"boxes": steps}, "still_water_level": DEEP,
+            "fluid": {"boxes": [{"min": [0, 0], "max": [LENGTH, depth]}]},
+            "obstacles": {"boxes": steps}, "still_water_level": depth,
             "dx": dx, "duration": duration, "alpha": 0.0, "time_step": {"cfl": 0.25},
             "effects": {"inflow": inflow, "gauges": {
                 "points": [{"name": f"x{x}", "at": [x]} for x in GAUGES], "interval": 0.02}},
             "outputs": {"frames": [], "images": False}}
 
 
-def linear_arrival(x: float, wave: str) -> float:
+def linear_arrival(x: float, wave: str, depth: float) -> float:
     xs = np.linspace(0.0, x, 2001)
-    slowness = 1.0 / np.sqrt(G * (DEEP - bed(xs) + AMPLITUDE))
-    start = solitary_crest_time() if wave == "solitary" else RECORD_CREST
+    slowness = 1.0 / np.sqrt(G * (depth - bed(xs, depth) + AMPLITUDE))
+    start = solitary_crest_time(depth) if wave == "solitary" else RECORD_CREST
     return start + float(np.sum(0.5 * (slowness[1:] + slowness[:-1]) * np.diff(xs)))
 
 
@@ -85,16 +93,17 @@ def measure(dx: float, wave: str) -> dict:
         return {"dx": dx, "failed": str(exc)}
     with h5py.File(Path(out) / "result.h5", "r") as f:
         t = f["effects/gauges/time"][()]
-        eta = f["effects/gauges/eta"][()] - DEEP  # the gauges read the surface's height
+        eta = f["effects/gauges/eta"][()] - lattice_depth(dx)  # they read the surface's height
     window = 1.0 if wave == "solitary" else 1.5
     gauges = []
     for i, x in enumerate(GAUGES):
-        linear = linear_arrival(x, wave)
+        linear = linear_arrival(x, wave, lattice_depth(dx))
         near = (t > linear - window) & (t < linear + window)
         k = int(np.argmax(eta[near, i]))
         gauges.append({"x": x, "crest_s": float(t[near][k]), "linear_s": linear,
                        "late_s": float(t[near][k] - linear), "height_m": float(eta[near, i][k])})
-    return {"dx": dx, "shallow_over_dx": SHALLOW / dx, "amplitude_over_dx": AMPLITUDE / dx,
+    return {"dx": dx, "depth": lattice_depth(dx), "shallow_over_dx": SHALLOW / dx,
+            "amplitude_over_dx": AMPLITUDE / dx,
             "steps": report["steps"], "wall_s": report["wall_s"],
             "max_speed": report["max_speed"], "gauges": gauges}
 

@@ -244,6 +244,28 @@ class Scene(_Strict):
     solver: Solver = Field(default_factory=Solver)
     outputs: Outputs = Field(default_factory=Outputs)
 
+    @model_validator(mode="before")
+    @classmethod
+    def _water_level_on_a_lattice_plane(cls, data: object) -> object:
+        """With a terrain, lower the domain's floor (by less than dx) so that the still-water
+        level lies on a lattice plane: the water fills whole lattice rows, so its surface (the
+        top row's centre plus dx / 2) is otherwise the level rounded to the lattice, up to dx / 2
+        off. Monai at dx = 0.02 m (floor 0.15 m under the level) stood 1 cm low, a third of the
+        depth of its shelf. The terrain's own height is voxelised either way, within dx / 2.
+        Malformed input is left to the field validators."""
+        try:
+            zmin, swl, dx = data["domain"]["min"][2], data["still_water_level"], data["dx"]
+            if data.get("terrain") is None or not (dx > 0 and zmin < swl):
+                return data
+            rows = math.ceil((swl - zmin) / dx - 1e-9)
+        except (TypeError, KeyError, IndexError, ValueError, OverflowError):
+            return data
+        floor = swl - rows * dx
+        if floor < zmin - 1e-9 * dx:
+            data = {**data, "domain": {**data["domain"],
+                                       "min": [*data["domain"]["min"][:2], floor]}}
+        return data
+
     @field_validator("alpha")
     @classmethod
     def _alpha_range(cls, v: float | str) -> float | str:

@@ -54,6 +54,22 @@ def test_planar_volume(tmp_path: Path) -> None:
     assert model.fluid[:, 2].max() < swl
 
 
+def test_water_fills_to_the_still_water_level_whatever_the_floor(tmp_path: Path) -> None:
+    # The floor 1.30 m under the level is 32.5 dx: on a lattice from that floor the top row
+    # would stand at 1.30 m (0.02 m, half a spacing, low). The floor is lowered to 33 dx
+    # under the level instead, and the water reaches it.
+    z0, swl, dx = 0.31, 1.32, 0.04
+    stl = write_binary_stl(
+        tmp_path / "plane.stl", heightfield_triangles(lambda x, y: 0 * x + z0, -1, 5, -1, 4, 3)
+    )
+    scene = _scene(stl, swl, dx, [0, 0, 0.02], [4, 3, 1.6])
+    assert scene.domain.min == [0, 0, pytest.approx(swl - 33 * dx, abs=1e-12)]
+    model = build_terrain_model(scene)
+    assert model.fluid[:, 2].max() == pytest.approx(swl - dx / 2, abs=1e-9)
+    aligned = _scene(stl, swl, dx, [0, 0, 0], [4, 3, 1.6])
+    assert aligned.domain.min == [0, 0, 0]  # already on a plane: left as written
+
+
 def slope(x, y):  # noqa: ANN001, ANN201
     return 0.1 * x + 0.05 * y - 0.5
 
