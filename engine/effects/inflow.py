@@ -23,7 +23,9 @@ Surface and velocity (scene.Inflow): constant height/velocity; a series or file 
     u = c eta / (d + eta).
 When only eta is given, u is the long-wave simple-wave velocity 2 (sqrt(g (d + eta)) - sqrt(g d)).
 Heights are above the still-water level, or above the bed when the scene has none; d is the
-still depth at the side (the mean over its wet columns).
+still depth at the side (the mean over its wet columns). The level is the lattice plane nearest
+the scene's: a box of water 5.4 dx deep holds 5 rows, and a buffer filled to 5.4 dx would push
+a sixth row into it from eta = 0.1 dx on.
 """
 
 from __future__ import annotations
@@ -163,6 +165,18 @@ def _long_wave_velocity(eta: np.ndarray, depth: float, g: float) -> np.ndarray:
     return 2.0 * (np.sqrt(g * np.maximum(depth + eta, 0.0)) - math.sqrt(g * depth))
 
 
+def _lattice_level(scene: Scene) -> float | None:
+    """The still-water level the lattice holds: the plane nearest the scene's (water fills
+    whole rows, the box fill those whose centres are below its top), so that the buffer's rows
+    and depth are those of the water beside it. A terrain scene's floor is set so that the
+    two agree (engine.scene)."""
+    swl = scene.still_water_level
+    if swl is None:
+        return None
+    z0, dx = float(scene.domain.min[-1]), scene.dx
+    return z0 + math.ceil((swl - z0) / dx - 0.5 - 1e-9) * dx
+
+
 def _read_series(ref: str) -> list[list[float]]:
     from engine.terrain.model import resolve_path
 
@@ -193,7 +207,7 @@ class Inflow(Effect):
         model = particles.terrain if particles is not None else None
         self.bed = _bed_heights(scene, model, self.axis, self.inward, self.boundary, self.across)
         self.levels = _vertical_levels(scene)
-        swl = scene.still_water_level
+        swl = _lattice_level(scene)
         self.base = np.full_like(self.bed, swl) if swl is not None else self.bed
         wet = self.base > self.bed
         depth = float(np.mean(self.base[wet] - self.bed[wet])) if wet.any() else 0.0

@@ -98,6 +98,25 @@ def test_buffer_is_rebuilt_from_time_alone():
     assert np.all((xi < 0) & (xi >= -scene.support - 1e-12))
 
 
+
+def test_buffer_fills_to_the_level_the_lattice_holds():
+    # Water 5.4 dx deep stands in 5 rows. The buffer's surface is taken from that level (5 dx),
+    # not from the scene's 5.4 dx: a 4 mm (0.2 dx) wave keeps it at 5 rows, where a buffer
+    # filled to 5.4 dx + 0.2 dx would push a sixth row (centre 5.5 dx) into 5-row water.
+    dx = 0.02
+    scene = load_scene({
+        "dimensions": 2, "domain": {"min": [0, 0], "max": [0.8, 0.3]},
+        "fluid": {"boxes": [{"min": [0, 0], "max": [0.8, 5.4 * dx]}]},
+        "still_water_level": 5.4 * dx, "dx": dx, "duration": 0.1,
+        "effects": {"inflow": {"side": "-x", "height": 0.004, "velocity": 0.0}}})
+    particles = build_particles(scene)
+    sim = Simulation(scene, State.at_rest(particles), alpha=0.0, particles=particles)
+    st = sim.state
+    rows = np.unique(np.round(st.position[st.kind == BUFFER, 1] / dx - 0.5))
+    assert rows.tolist() == list(range(5))
+    water_rows = np.unique(np.round(st.position[st.kind == FLUID, 1] / dx - 0.5))
+    assert water_rows.tolist() == rows.tolist()
+
 def test_input_records_follow_long_wave_theory(tmp_path):
     base = {"dimensions": 2, "domain": {"min": [0, 0], "max": [2, 0.4]},
             "fluid": {"boxes": [{"min": [0, 0], "max": [2, 0.2]}]}, "still_water_level": 0.2,
