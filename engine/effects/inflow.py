@@ -10,11 +10,14 @@ particles as water with a fixed hydrostatic (Dirichlet) pressure: water inside t
 slower than the stream built up pressure against the fixed buffer pressure and flowed back out
 (a 0.3 m/s inflow into still water lost 60 % of what it emitted and blew up within 0.5 s).
 
-The buffer is a function of time alone: its columns sit at xi_c(t) = s(t) - (c + 1/2) dx
-(xi the distance into the domain, s(t) the integral of u), so a rollback or a resume needs no
-state but the time. A column whose xi crosses 0 is emitted as fluid particles with the buffer's
-velocity and pressure; fluid that flows back across the side (u < 0, a wave trough) is taken
-into the buffer (removed). The bed and side walls go on under and beside the buffer
+The buffer's columns sit at xi_c(t) = s(t) - (c + 1/2) dx (xi the distance into the domain,
+s(t) the integral of u), filled on the lattice, so they are a function of time alone. A column
+whose xi crosses 0 is emitted as fluid particles with the buffer's velocity and pressure. When
+the buffer draws back (u < 0, a wave trough) and a column re-enters the strip at the side, it
+is held: the water in its slot becomes its particles where they stand, and they move with the
+buffer until the column is emitted again or leaves the strip's far end (the held columns and
+their particles are part of the state, so rollbacks and resumes keep them). Fluid that reaches
+a lattice column is removed. The bed and side walls go on under and beside the buffer
 (engine.particles._wall_shell, and `buffer_bed` for terrain).
 
 Surface and velocity (scene.Inflow): constant height/velocity; a series or file of [t, eta] or
@@ -267,43 +270,71 @@ class Inflow(Effect):
         st = sim.state
         if self.name not in st.effects:
             next_ident = self.n_initial if self.n_initial is not None else int(st.ident.max()) + 1
+            s = self.record.travelled(st.time)
             st.effects[self.name] = {"next_ident": int(next_ident), "emitted": 0, "absorbed": 0,
-                                     "next_column": self._first_column(
-                                         self.record.travelled(st.time))}
+                                     "next_column": self._first_column(s), "held": [], "s": s}
             self._replace_buffer(sim, st.time, emitted=np.zeros((0, self.dim)))
+
+    def _column_of(self, pos: np.ndarray, s: float) -> np.ndarray:
+        """The buffer column whose slot holds each position (xi in [xi_c - dx/2, xi_c + dx/2))."""
+        return np.floor((s - self._xi(pos)) / self.dx).astype(np.int64)
 
     def after_move(self, sim: Simulation, ctx: StepContext) -> bool:
         st, mine = sim.state, sim.state.effects[self.name]
         t1 = st.time
         s1 = self.record.travelled(t1)
         first = self._first_column(s1)
+        held = set(mine.get("held", []))
+        kept = (st.kind == BUFFER) & (st.ident >= 0)  # the held columns' particles
+        st.position[kept, self.axis] += self.inward * (s1 - mine.get("s", s1))
+        mine["s"] = s1
+        col = self._column_of(st.position, s1)
         # Columns [next_column, first) crossed into the domain since the last emission; the
         # count is kept (not recomputed from s at the previous step) so that rounding can
-        # never emit a column twice. After a trough (s falling) the columns re-enter.
-        emitted = self._particles(np.arange(mine["next_column"], first), s1, t1)
+        # never emit a column twice. A held column emits its own particles as fluid.
+        crossed = np.arange(mine["next_column"], first)
+        emitted = self._particles(np.array([c for c in crossed if c not in held]), s1, t1)
+        release = kept & (col < first)
+        # After a trough (s falling) the columns [first, next_column) re-enter the buffer, and
+        # they are held: the water in their slots becomes their particles, where it stands,
+        # moving with the buffer from then on. (Replaced by lattice particles, a re-entering
+        # column sat a fraction of dx from the water left beside it: 1.3 m/s in a 4 mm trough
+        # at dx 0.02 m, 11 m/s at 0.0125 m.) Fluid that reaches a lattice column is taken out.
+        held |= set(range(first, mine["next_column"]))
         mine["next_column"] = first
-        # Fluid in the buffer's lattice slots (closer to the side than half a spacing beyond
-        # its innermost column) is taken into it: a column at a time when the buffer
-        # withdraws in a trough and a column re-enters it. (Taken as it crossed the side, one
-        # particle at a time, the water next to a withdrawing buffer got holes and spurious
-        # speeds of 1.3 m/s in a 3.4 cm/s trough; Monai at dx 0.025 m blew up at t = 4.65 s.)
-        face = s1 - first * self.dx  # the innermost column is at xi = s - (first + 1/2) dx
-        back = (st.kind == FLUID) & (self._xi(st.position) < face)
-        fresh = self._particles(self._columns(s1), s1, t1)
-        buf = st.kind == BUFFER
-        if not len(emitted) and not back.any() and int(buf.sum()) == len(fresh):
+        held = {c for c in held if first <= c <= self._columns(s1)[-1]}
+        inside = (st.kind == FLUID) & (col >= first)
+        take = inside & np.isin(col, list(held))
+        back = inside & ~take
+        gone = kept & ~release & ~np.isin(col, list(held))  # beyond the strip's far end
+        lattice = self._columns(s1)
+        lattice = lattice[~np.isin(lattice, list(held))]
+        mine["held"] = sorted(int(c) for c in held)
+        fresh = self._particles(lattice, s1, t1)
+        buf = (st.kind == BUFFER) & (st.ident < 0)
+        changed = release.any() or take.any() or back.any() or gone.any()
+        if not len(emitted) and not changed and int(buf.sum()) == len(fresh):
             st.position[buf] = fresh  # the same particles, moved: no re-ordering needed
-            st.velocity[buf] = self._velocity(len(fresh), t1)
-            st.pressure[buf] = 0.0
+            st.velocity[buf | kept] = self._velocity(int((buf | kept).sum()), t1)
+            st.pressure[buf | kept] = 0.0
             return False
-        mine["absorbed"] += int(back.sum())
-        st.permute(np.flatnonzero(~back))
+        n_release = int(release.sum())
+        st.kind[release] = FLUID
+        st.velocity[release] = self._velocity(n_release, t1)
+        st.pressure[release] = self._hydrostatic(st.position[release], t1)
+        mine["emitted"] += n_release
+        st.kind[take] = BUFFER
+        mine["absorbed"] += int(take.sum()) + int(back.sum())
+        st.permute(np.flatnonzero(~(back | gone)))
+        hold = (st.kind == BUFFER) & (st.ident >= 0)
+        st.velocity[hold] = self._velocity(int(hold.sum()), t1)
+        st.pressure[hold] = 0.0
         self._replace_buffer(sim, t1, emitted)
         return True
 
     def _replace_buffer(self, sim: Simulation, t: float, emitted: np.ndarray) -> None:
         st, mine = sim.state, sim.state.effects[self.name]
-        st.permute(np.flatnonzero(st.kind != BUFFER))
+        st.permute(np.flatnonzero((st.kind != BUFFER) | (st.ident >= 0)))
         if len(emitted):
             ident = np.arange(mine["next_ident"], mine["next_ident"] + len(emitted))
             mine["next_ident"] += len(emitted)
@@ -311,7 +342,9 @@ class Inflow(Effect):
             st.append(emitted, self._velocity(len(emitted), t), self._hydrostatic(emitted, t),
                       FLUID, ident)
         s = self.record.travelled(t)
-        fresh = self._particles(self._columns(s), s, t)
+        held = mine.get("held", [])
+        columns = self._columns(s)
+        fresh = self._particles(columns[~np.isin(columns, held)], s, t)
         st.append(fresh, self._velocity(len(fresh), t), np.zeros(len(fresh)), BUFFER,
                   np.full(len(fresh), -1))
 

@@ -192,14 +192,15 @@ def test_no_column_is_emitted_twice():
     assert sim.state.effects["inflow"]["emitted"] == 12 * columns
 
 
-def test_water_follows_the_buffer_out_of_a_trough():
+@pytest.mark.parametrize("dx", [0.025, 0.0125])
+def test_water_follows_the_buffer_out_of_a_trough(dx):
     # A still tank whose -x side is a wave maker drawing back: eta falls to -4 mm, so the
-    # buffer withdraws at the long-wave speed (3.4 cm/s) and columns re-enter it twice in
-    # 1.5 s. The water must follow, and each re-entering column take the water in its slot.
-    # Before, water was taken one particle at a time as it crossed the side and the holes
-    # kicked it to 1.08 m/s (0.94 sqrt(g d)); now 0.32 m/s, still about 9 times the trough's
-    # speed (the water at the foot of the withdrawing buffer is flagged free for a few steps).
-    d, dx = 0.135, 0.025
+    # buffer withdraws at the long-wave speed (3.4 cm/s) and columns re-enter it in 1.5 s.
+    # The water must follow, at about the buffer's own speed. Re-entering columns taken in
+    # one particle at a time as the water crossed the side kicked it to 1.08 m/s at dx 0.025 m;
+    # re-filled on the lattice next to the water, 0.32 m/s (11 m/s at 0.0125 m over 3 s); held
+    # (the water in the slot becomes the column), 0.04 m/s at both.
+    d = 0.135
     scene = load_scene({
         "dimensions": 2, "domain": {"min": [0, 0], "max": [1.0, 0.3]},
         "fluid": {"boxes": [{"min": [0, 0], "max": [1.0, d]}]}, "still_water_level": d,
@@ -213,12 +214,40 @@ def test_water_follows_the_buffer_out_of_a_trough():
         values = sim.step().values
         fastest = max(fastest, values["max_speed"])
         assert values["density_error_max"] < 0.2
-    assert fastest < 0.4 * math.sqrt(G * d)
+    withdrawal = abs(Inflow(scene, particles).record.u(1.0))
+    assert withdrawal == pytest.approx(0.034, abs=0.002)
+    assert fastest < 2 * withdrawal
     mine = sim.state.effects["inflow"]
-    assert mine["emitted"] == 0 and mine["absorbed"] > 0
+    assert mine["emitted"] == 0 and mine["absorbed"] > 0 and mine["held"]
     assert np.count_nonzero(sim.state.kind == FLUID) + mine["absorbed"] == n0
     # The water's edge has followed the buffer: within a spacing and a half of its
-    # innermost column (the buffer has withdrawn 1.9 dx).
+    # innermost column (the buffer has withdrawn 4.7 cm).
     st = sim.state
     edge = st.position[st.kind == FLUID, 0].min()
     assert edge - st.position[st.kind == BUFFER, 0].max() < 1.5 * dx
+
+
+def test_held_columns_are_emitted_again_when_the_wave_returns():
+    # A trough (-4 mm) and then a crest (+4 mm): the columns held in the trough go back into
+    # the domain as fluid when the buffer advances, and every particle is accounted for.
+    d, dx = 0.135, 0.025
+    scene = load_scene({
+        "dimensions": 2, "domain": {"min": [0, 0], "max": [1.0, 0.3]},
+        "fluid": {"boxes": [{"min": [0, 0], "max": [1.0, d]}]}, "still_water_level": d,
+        "dx": dx, "duration": 3.0, "alpha": 0.0, "time_step": {"cfl": 0.25},
+        "effects": {"inflow": {"side": "-x", "series": [[0, 0], [0.3, -0.004], [1.2, -0.004],
+                                                        [1.5, 0.004], [10, 0.004]]}}})
+    particles = build_particles(scene)
+    n0 = particles.n_fluid
+    sim = Simulation(scene, State.at_rest(particles), alpha=0.0, particles=particles)
+    held_idents = set()
+    fastest = 0.0
+    while sim.state.time < scene.duration:
+        fastest = max(fastest, sim.step().values["max_speed"])
+        st = sim.state
+        held_idents |= set(st.ident[(st.kind == BUFFER) & (st.ident >= 0)].tolist())
+    st, mine = sim.state, sim.state.effects["inflow"]
+    assert held_idents and not mine["held"]  # held in the trough, all emitted by the crest
+    assert held_idents <= set(st.ident[st.kind == FLUID].tolist())
+    assert np.count_nonzero(st.kind == FLUID) == n0 + mine["emitted"] - mine["absorbed"]
+    assert fastest < 0.2 * math.sqrt(G * d)
