@@ -270,9 +270,9 @@ class Inflow(Effect):
         st = sim.state
         if self.name not in st.effects:
             next_ident = self.n_initial if self.n_initial is not None else int(st.ident.max()) + 1
-            s = self.record.travelled(st.time)
             st.effects[self.name] = {"next_ident": int(next_ident), "emitted": 0, "absorbed": 0,
-                                     "next_column": self._first_column(s), "held": [], "s": s}
+                                     "next_column": self._first_column(
+                                         self.record.travelled(st.time)), "held": []}
             self._replace_buffer(sim, st.time, emitted=np.zeros((0, self.dim)))
 
     def _column_of(self, pos: np.ndarray, s: float) -> np.ndarray:
@@ -284,33 +284,31 @@ class Inflow(Effect):
         t1 = st.time
         s1 = self.record.travelled(t1)
         first = self._first_column(s1)
-        held = set(mine.get("held", []))
         kept = (st.kind == BUFFER) & (st.ident >= 0)  # the held columns' particles
-        st.position[kept, self.axis] += self.inward * (s1 - mine.get("s", s1))
-        mine["s"] = s1
+        st.position[kept, self.axis] += self.inward * (s1 - self.record.travelled(t1 - ctx.dt))
         col = self._column_of(st.position, s1)
+        held = np.asarray(mine.get("held", []), dtype=np.int64)
         # Columns [next_column, first) crossed into the domain since the last emission; the
         # count is kept (not recomputed from s at the previous step) so that rounding can
         # never emit a column twice. A held column emits its own particles as fluid.
         crossed = np.arange(mine["next_column"], first)
-        emitted = self._particles(np.array([c for c in crossed if c not in held]), s1, t1)
+        emitted = self._particles(crossed[~np.isin(crossed, held)], s1, t1)
         release = kept & (col < first)
         # After a trough (s falling) the columns [first, next_column) re-enter the buffer, and
         # they are held: the water in their slots becomes their particles, where it stands,
         # moving with the buffer from then on. (Replaced by lattice particles, a re-entering
         # column sat a fraction of dx from the water left beside it: 1.3 m/s in a 4 mm trough
         # at dx 0.02 m, 11 m/s at 0.0125 m.) Fluid that reaches a lattice column is taken out.
-        held |= set(range(first, mine["next_column"]))
+        held = np.union1d(held, np.arange(first, mine["next_column"]))
+        held = held[(held >= first) & (held <= self._columns(s1)[-1])]
         mine["next_column"] = first
-        held = {c for c in held if first <= c <= self._columns(s1)[-1]}
+        mine["held"] = held.tolist()
+        in_held = np.isin(col, held)
         inside = (st.kind == FLUID) & (col >= first)
-        take = inside & np.isin(col, list(held))
-        back = inside & ~take
-        gone = kept & ~release & ~np.isin(col, list(held))  # beyond the strip's far end
-        lattice = self._columns(s1)
-        lattice = lattice[~np.isin(lattice, list(held))]
-        mine["held"] = sorted(int(c) for c in held)
-        fresh = self._particles(lattice, s1, t1)
+        take = inside & in_held
+        back = inside & ~in_held
+        gone = kept & ~release & ~in_held  # beyond the strip's far end
+        fresh = self._lattice_buffer(s1, t1, held)
         buf = (st.kind == BUFFER) & (st.ident < 0)
         changed = release.any() or take.any() or back.any() or gone.any()
         if not len(emitted) and not changed and int(buf.sum()) == len(fresh):
@@ -332,6 +330,11 @@ class Inflow(Effect):
         self._replace_buffer(sim, t1, emitted)
         return True
 
+    def _lattice_buffer(self, s: float, t: float, held: np.ndarray) -> np.ndarray:
+        """Particles of the buffer's lattice columns: those of the strip that are not held."""
+        columns = self._columns(s)
+        return self._particles(columns[~np.isin(columns, held)], s, t)
+
     def _replace_buffer(self, sim: Simulation, t: float, emitted: np.ndarray) -> None:
         st, mine = sim.state, sim.state.effects[self.name]
         st.permute(np.flatnonzero((st.kind != BUFFER) | (st.ident >= 0)))
@@ -341,10 +344,8 @@ class Inflow(Effect):
             mine["emitted"] += len(emitted)
             st.append(emitted, self._velocity(len(emitted), t), self._hydrostatic(emitted, t),
                       FLUID, ident)
-        s = self.record.travelled(t)
-        held = mine.get("held", [])
-        columns = self._columns(s)
-        fresh = self._particles(columns[~np.isin(columns, held)], s, t)
+        fresh = self._lattice_buffer(self.record.travelled(t), t,
+                                     np.asarray(mine.get("held", []), dtype=np.int64))
         st.append(fresh, self._velocity(len(fresh), t), np.zeros(len(fresh)), BUFFER,
                   np.full(len(fresh), -1))
 
