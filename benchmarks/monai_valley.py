@@ -1,7 +1,8 @@
 """Monai Valley in 3-D against the laboratory: gauges 5, 7, 9 and the run-up near (5.1575, 1.88).
 
     /work/venv/bin/python benchmarks/monai_valley.py [--dx 0.05] [--duration 25]
-        [--result DIR] [--out runs/monai_valley.json] [--plot docs/images/monai_gauges.png]
+        [--result DIR | --run-dir DIR] [--out runs/monai_valley.json]
+        [--plot docs/images/monai_gauges.png]
 
 Runs examples/monai_valley_wave.json (the laboratory input wave at x = 0 through the inflow
 effect, reflective walls elsewhere, open top; watchdog on) at the given spacing, or with
@@ -26,20 +27,32 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.append(str(ROOT))  # after PYTHONPATH, so another checkout can be measured
 
 import engine  # noqa: E402
+from engine.progress import Progress  # noqa: E402
 from engine.validation import monai  # noqa: E402
 
 SCENE = ROOT / "examples" / "monai_valley_wave.json"
 VALIDATION = ROOT.parent / "shared" / "validation"
 
 
-def run(dx: float, duration: float) -> Path:
+def run(dx: float, duration: float, out: Path | None) -> Path:
+    """Run into out (a new temporary directory if None); a checkpoint there every 100 steps
+    lets an interrupted run be resumed by running again with the same --run-dir."""
     scene = json.loads(SCENE.read_text())
     scene.update(dx=dx, duration=duration)
     scene["terrain"]["stl"] = str(ROOT / scene["terrain"]["stl"])  # from any working directory
     scene["outputs"] = {"frames": [0.0, duration], "images": False}
-    out = Path(tempfile.mkdtemp(prefix="runup-monai-"))
-    engine.run(scene, out)
+    out = out or Path(tempfile.mkdtemp(prefix="runup-monai-"))
+    out.mkdir(parents=True, exist_ok=True)
+    print(f"running into {out}", file=sys.stderr, flush=True)
+    engine.run(scene, out, progress=_print_progress, checkpoint_path=out / "checkpoint.h5")
     return out
+
+
+def _print_progress(p: Progress) -> None:
+    if p.step % 50 == 0:  # a line every 50 steps: a long run can be watched in its log
+        eta = "?" if p.eta_s is None else f"{p.eta_s:.0f} s"
+        print(f"t {p.time:.2f}/{p.duration:.0f} s, step {p.step}, wall {p.wall_elapsed:.0f} s, "
+              f"eta {eta}", file=sys.stderr, flush=True)
 
 
 def analyse(result_dir: Path) -> dict:
@@ -96,11 +109,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--dx", type=float, default=0.05)
     ap.add_argument("--duration", type=float, default=25.0)
     ap.add_argument("--result", type=Path, help="analyse this finished run instead of running")
+    ap.add_argument("--run-dir", type=Path, help="run (or resume a run) in this directory")
     ap.add_argument("--out", type=Path, default=ROOT / "runs" / "monai_valley.json")
     ap.add_argument("--plot", type=Path, default=ROOT / "runs" / "monai_gauges.png")
     args = ap.parse_args(argv)
     if args.result is None:
-        args.result = run(args.dx, args.duration)
+        args.result = run(args.dx, args.duration, args.run_dir)
     summary = analyse(args.result)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(summary, indent=1))
