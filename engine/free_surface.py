@@ -9,6 +9,25 @@ summation density) hid the tip of a surge running over a dry floor: the floor ah
 its support, the tip was not flagged, and its PPE row, nearly empty of fluid, produced
 pressure spikes that blew the dam break up.
 
+Low density alone is not enough: disorder inside the water lowers it as much. A particle
+beside a gap in the lattice has theta = 0.88 (2-D), and water jumbled by 0.2 dx has some
+of its particles under beta = 0.95. Flagged, such a particle gets p = 0 in the middle of the
+water, and its neighbours are kicked towards it: in the 2-D section of Monai's shelf at
+dx = 0.0125 m, the jumbled bottom row at the foot of a bed step (particles 0.37 and 0.91 dx
+above the floor, 11 cm under the surface) was flagged for single steps from 6.3 s, kicked its
+neighbours to 0.5-1.3 m/s in a 2.4 cm/s flow, and the run failed at 15.4 s. So a particle under
+beta is surface only if nothing lies over it: no fluid particle and no wet wall in the
+umbrella (Marrone et al. 2010) over its outward normal, the region within 4/3 dx of the point
+4/3 dx out along the normal. Beyond a gap there is water; beyond a surface there is none.
+The scan is for mild deficits only: below theta = 0.85 a particle is surface without it (the
+outermost row of a level surface has 0.78, a drop or a thin sheet less). Measured on that
+shelf section (`benchmarks/shelf_wave.py --dx 0.0125 --wave monai`): density alone fails at
+15.4 s; the scan from theta 0.5 up fails at 9.9 s, where the withdrawing water, three rows deep,
+falls off the last bed step and opens a gap behind it: unflagged, nothing closes the gap (the
+scene has alpha = 0, and shifting leaves water within a support of the surface alone); the
+scan from 0.85 up runs the 22 s, though from 11.3 s the jumble at the step foot falls under
+0.85 and is flagged again (docs/engine.md).
+
 Value: the outermost particles sit half a spacing inside the surface, so their pressure is the
 weight of that half layer, p_s = rho0 max(0, -g . n) dx / 2 with n the outward normal (minus
 the direction of the kernel-sum gradient over fluid and wet walls). It is rho0 |g| dx / 2
@@ -21,13 +40,78 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+SCAN = 4.0 / 3.0  # the umbrella's size, in spacings (Marrone et al. 2010 with h = 4/3 dx)
+SCAN_FROM = 0.85  # fluid fractions from here to beta go through the scan; below, surface
+OCCUPIED = 0.5  # a wall counts as something in the umbrella from this wetness up
 
-def detect(rho: np.ndarray, rho_wall: np.ndarray, is_fluid: np.ndarray, beta: float,
-           rho_lattice: float) -> np.ndarray:
+
+def fluid_fraction(rho: np.ndarray, rho_wall: np.ndarray, rho_lattice: float) -> np.ndarray:
     room = rho_lattice - rho_wall
-    # A particle whose support is all wall (pushed into a corner) keeps its PPE row.
-    theta = np.where(room > 0.05 * rho_lattice, (rho - rho_wall) / np.maximum(room, 1e-300), 1.0)
-    return is_fluid & (theta < beta)
+    # A particle whose support is all wall (pushed into a corner) counts as full.
+    return np.where(room > 0.05 * rho_lattice, (rho - rho_wall) / np.maximum(room, 1e-300), 1.0)
+
+
+def detect(pos: np.ndarray, rho: np.ndarray, rho_wall: np.ndarray, is_fluid: np.ndarray,
+           beta: float, rho_lattice: float, indptr: np.ndarray, nbr: np.ndarray,
+           fij: np.ndarray, wet: np.ndarray, dx: float) -> np.ndarray:
+    theta = fluid_fraction(rho, rho_wall, rho_lattice)
+    mild = is_fluid & (theta < beta) & (theta >= SCAN_FROM)
+    return is_fluid & (theta < beta) & ~_covered(pos, is_fluid, mild, indptr, nbr, fij, wet,
+                                                  SCAN * dx)
+
+
+@nb.njit(cache=True, inline="always")
+def _inward(i, pos, is_fluid, indptr, nbr, fij, wet, dim):
+    """The unit vector of sum_j w_j grad W_ij over fluid and wet walls (w = wetness), and
+    whether there is one: it points into the water, so minus it is the outward normal."""
+    s = np.zeros(dim)
+    for k in range(indptr[i], indptr[i + 1]):
+        j = nbr[k]
+        # Wet walls stand in for fluid (their mirror image), dry walls for air.
+        weight = 1.0 if is_fluid[j] else wet[j]
+        if weight == 0.0:
+            continue
+        for a in range(dim):
+            s[a] += weight * fij[k] * (pos[i, a] - pos[j, a])
+    norm = np.sqrt(np.sum(s * s))
+    return (s / norm, True) if norm > 0.0 else (s, False)
+
+
+@nb.njit(cache=True, parallel=True)
+def _covered(pos, is_fluid, candidate, indptr, nbr, fij, wet, scan):
+    """Which candidates have water (or a wet wall) in the umbrella over their outward normal
+    n: the region within `scan` of T = x_i + scan n, a diamond
+    |n.(x - T)| + |x_t| < scan near i, a disc beyond sqrt(2) scan (Marrone et al. 2010).
+    Interior disorder (a gap beside a particle, a jumbled row at the foot of a step) lowers
+    the density as much as a surface does, but water lies beyond the gap."""
+    n, dim = pos.shape
+    out = np.zeros(n, dtype=np.bool_)
+    near2 = 2.0 * scan * scan
+    for i in nb.prange(n):
+        if not candidate[i]:
+            continue
+        inward, found = _inward(i, pos, is_fluid, indptr, nbr, fij, wet, dim)
+        if not found:
+            continue
+        for k in range(indptr[i], indptr[i + 1]):
+            j = nbr[k]
+            if j == i or not (is_fluid[j] or wet[j] >= OCCUPIED):
+                continue
+            r2 = 0.0
+            along = 0.0  # x_ji . n
+            for a in range(dim):
+                d = pos[j, a] - pos[i, a]
+                r2 += d * d
+                along -= d * inward[a]
+            if r2 < near2:
+                across = np.sqrt(max(r2 - along * along, 0.0))
+                inside = abs(along - scan) + across < scan
+            else:
+                inside = r2 - 2.0 * scan * along + scan * scan < scan * scan
+            if inside:
+                out[i] = True
+                break
+    return out
 
 
 @nb.njit(cache=True, parallel=True)
@@ -37,24 +121,12 @@ def surface_pressure(pos, is_fluid, free, indptr, nbr, fij, rho_g, dx, wet):
     for i in nb.prange(n):
         if not free[i]:
             continue
-        s = np.zeros(dim)
-        for k in range(indptr[i], indptr[i + 1]):
-            j = nbr[k]
-            # Wet walls stand in for fluid (their mirror image), dry walls for air.
-            weight = 1.0 if is_fluid[j] else wet[j]
-            if weight == 0.0:
-                continue
-            for a in range(dim):
-                s[a] += weight * fij[k] * (pos[i, a] - pos[j, a])
-        norm = 0.0
-        for a in range(dim):
-            norm += s[a] * s[a]
-        norm = np.sqrt(norm)
-        if norm == 0.0:
+        inward, found = _inward(i, pos, is_fluid, indptr, nbr, fij, wet, dim)
+        if not found:
             continue
-        # outward normal n = -s / |s|; p = rho0 max(0, -g . n) dx / 2
+        # outward normal n = -inward; p = rho0 max(0, -g . n) dx / 2
         gn = 0.0
         for a in range(dim):
-            gn += rho_g[a] * s[a] / norm
+            gn += rho_g[a] * inward[a]
         out[i] = max(gn, 0.0) * 0.5 * dx
     return out

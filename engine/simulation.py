@@ -238,7 +238,8 @@ class Simulation:
         div = divergence(pos, ustar, nbrs.indptr, nbrs.nbr, nbrs.fij, self.volume, is_fluid,
                          div_wall)
         source = (self.rho0 / dt) * div
-        free = free_surface.detect(rho, nbrs.rho_wall, is_fluid, self.beta, self.rho_lattice)
+        free = free_surface.detect(pos, rho, nbrs.rho_wall, is_fluid, self.beta, self.rho_lattice,
+                                  nbrs.indptr, nbrs.nbr, nbrs.fij, wet, sc.dx)
         near_surface = active.any_neighbour(nbrs.indptr, nbrs.nbr, free)
         # Density-invariance part, where the summation density means something: not next to
         # the free surface (truncated support), and measured against the lattice at rest.

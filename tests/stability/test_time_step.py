@@ -64,17 +64,16 @@ def _jittered(scene):
     return jitter_fluid(build_particles(scene), scene.dx, JITTER)
 
 
-@pytest.mark.parametrize("factor", [2.5, 3.0])
+@pytest.mark.parametrize("factor", [6.0, 7.0])
 def test_fixed_dt_past_the_bound_blows_up_and_the_watchdog_recovers(tmp_path, monkeypatch,
                                                                     factor: float) -> None:
     # Hard: past the bound the tank's oscillation grows by a factor per step; without the
     # watchdog it trips the watchdog's own criteria within 1 s (measured on the lattice
-    # jittered by 0.04 dx, at 2.5x: density error 0.35 at t = 0.71 s; at 3x: two particles
-    # through the side wall at t = 0.67 s; before the walls above the water were dry the
-    # exact lattice did it by itself, its corners seeding the oscillation). With it, the run
-    # goes back to its last snapshot, halves the step and completes. (2x blew up until the
-    # fluid contact stop of engine.collisions, and no longer does within 1 s; at 4x the run
-    # rolled back twice reaches 1.05 m/s, over the rolled-back speed bound.)
+    # jittered by 0.04 dx, at 6x: a particle through the side wall at t = 0.95 s; at 7x:
+    # density error 0.68 at 0.63 s). With it, the run goes back to its last snapshot, halves
+    # the step and completes. Before the umbrella scan of engine.free_surface it blew up at
+    # 2.5x (density error 0.35 at 0.71 s) and at 3x (two particles through the side wall at
+    # 0.67 s); with it the tank holds the 1 s at 2.5, 3, 3.5, 4 and 5x.
     data, dt = _fixed(factor)
     scene = load_scene(data)
     particles = _jittered(scene)
