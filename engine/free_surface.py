@@ -10,23 +10,21 @@ its support, the tip was not flagged, and its PPE row, nearly empty of fluid, pr
 pressure spikes that blew the dam break up.
 
 Low density alone is not enough: disorder inside the water lowers it as much. A particle
-beside a gap in the lattice has theta = 0.88 (2-D), and water jumbled by 0.2 dx has some
-of its particles under beta = 0.95. Flagged, such a particle gets p = 0 in the middle of the
-water, and its neighbours are kicked towards it: in the 2-D section of Monai's shelf at
-dx = 0.0125 m, the jumbled bottom row at the foot of a bed step (particles 0.37 and 0.91 dx
-above the floor, 11 cm under the surface) was flagged for single steps from 6.3 s, kicked its
-neighbours to 0.5-1.3 m/s in a 2.4 cm/s flow, and the run failed at 15.4 s. So a particle under
-beta is surface only if nothing lies over it: no fluid particle and no wet wall in the
-umbrella (Marrone et al. 2010) over its outward normal, the region within 4/3 dx of the point
-4/3 dx out along the normal. Beyond a gap there is water; beyond a surface there is none.
-The scan is for mild deficits only: below theta = 0.85 a particle is surface without it (the
-outermost row of a level surface has 0.78, a drop or a thin sheet less). Measured on that
-shelf section (`benchmarks/shelf_wave.py --dx 0.0125 --wave monai`): density alone fails at
-15.4 s; the scan from theta 0.5 up fails at 9.9 s, where the withdrawing water, three rows deep,
-falls off the last bed step and opens a gap behind it: unflagged, nothing closes the gap (the
-scene has alpha = 0, and shifting leaves water within a support of the surface alone); the
-scan from 0.85 up runs the 22 s, though from 11.3 s the jumble at the step foot falls under
-0.85 and is flagged again (docs/engine.md).
+beside a gap in the lattice has theta = 0.93 (3-D; 0.88 in 2-D), and water jumbled by 0.15 dx
+has 7 % of its particles under beta = 0.95. Flagged, such a particle gets p = 0 in the middle
+of the water, and its neighbours are kicked towards it: in the 2-D section of Monai's shelf at
+dx = 0.0125 m, the jumbled bottom row at the foot of a bed step (11 cm under the surface) was
+flagged for single steps from 6.3 s (theta 0.947), kicked its neighbours to 0.5-1.7 m/s in a
+2.4 cm/s flow; the run failed at 15.4 s. So a particle with SCAN_FROM <= theta < beta is
+surface only if nothing lies over it: no fluid particle and no wall wetter than OCCUPIED in
+the umbrella (Marrone et al. 2010) over its outward normal, the region within 4/3 dx of the
+point 4/3 dx out along the normal. Beyond a gap there is water; beyond a surface there is none.
+Under SCAN_FROM a particle is surface without the scan (the outermost row of a level surface
+has 0.78): a deeper gap, flagged, is pulled shut by its p = 0, and nothing else closes a gap
+in thin water (alpha is 0 in the Monai scenes, and shifting leaves water within a support of
+the surface alone). Scanning from 0.5 up, the shelf failed at 9.9 s from such a gap at its last
+step; from 0.85 up, 3 of the 112 jittered runs of benchmarks/stability_long.py blew up (none
+from 0.90 up, nor with density alone). docs/engine.md has the measurements.
 
 Value: the outermost particles sit half a spacing inside the surface, so their pressure is the
 weight of that half layer, p_s = rho0 max(0, -g . n) dx / 2 with n the outward normal (minus
@@ -41,7 +39,7 @@ import numba as nb
 import numpy as np
 
 SCAN = 4.0 / 3.0  # the umbrella's size, in spacings (Marrone et al. 2010 with h = 4/3 dx)
-SCAN_FROM = 0.85  # fluid fractions from here to beta go through the scan; below, surface
+SCAN_FROM = 0.90  # fluid fractions from here to beta go through the scan; below, surface
 OCCUPIED = 0.5  # a wall counts as something in the umbrella from this wetness up
 
 

@@ -4,7 +4,7 @@ disorder inside the water is not, although it lowers the density as much."""
 import numpy as np
 import pytest
 
-from engine.free_surface import detect, fluid_fraction
+from engine.free_surface import SCAN_FROM, detect, fluid_fraction
 from engine.neighbours import CellGrid, find_neighbours
 from engine.simulation import lattice_density
 
@@ -51,11 +51,11 @@ def test_the_top_row_is_the_surface_and_the_rows_under_it_are_not(dim: int) -> N
     assert not free[below].any()
 
 
-@pytest.mark.parametrize("dim", [2, 3])
-def test_a_gap_inside_the_water_is_not_surface(dim: int) -> None:
-    # The particles beside a missing one have 0.88 (2-D) and 0.93 (3-D) of the lattice's
-    # density, under beta, as low as the outermost row of a surface: the density alone
-    # flags them, but water lies beyond the gap.
+def test_a_gap_inside_the_water_is_not_surface() -> None:
+    # In 3-D the particles beside a missing one have 0.93 of the lattice's density, under
+    # beta: the density alone flags them, but water lies beyond the gap. (In 2-D they have
+    # 0.88, under SCAN_FROM, and stay surface: a deeper gap is let close as a surface.)
+    dim = 3
     pos = _lattice(dim)
     gap = np.argmin(np.linalg.norm(pos - pos.mean(0), axis=1))
     centre = pos[gap]
@@ -76,10 +76,11 @@ def _jumbled(dim: int, amplitude: float) -> tuple[np.ndarray, np.ndarray]:
 
 @pytest.mark.parametrize("dim", [2, 3])
 def test_jumbled_water_is_not_surface(dim: int) -> None:
-    lattice, pos = _jumbled(dim, 0.2)
+    lattice, pos = _jumbled(dim, 0.15)
     free, theta = _free(pos)
     inner = _middle(lattice, 3 * DX)
     assert (theta[inner] < BETA).mean() > 0.05  # the density alone flags some
+    assert theta[inner].min() >= SCAN_FROM
     assert not free[inner].any()
 
 
