@@ -53,9 +53,9 @@ def detect(pos: np.ndarray, rho: np.ndarray, rho_wall: np.ndarray, is_fluid: np.
            beta: float, rho_lattice: float, indptr: np.ndarray, nbr: np.ndarray,
            fij: np.ndarray, wet: np.ndarray, dx: float) -> np.ndarray:
     theta = fluid_fraction(rho, rho_wall, rho_lattice)
-    mild = is_fluid & (theta < beta) & (theta >= SCAN_FROM)
-    return is_fluid & (theta < beta) & ~_covered(pos, is_fluid, mild, indptr, nbr, fij, wet,
-                                                  SCAN * dx)
+    low = is_fluid & (theta < beta)
+    return low & ~_covered(pos, is_fluid, low & (theta >= SCAN_FROM), indptr, nbr, fij, wet,
+                           SCAN * dx)
 
 
 @nb.njit(cache=True, inline="always")

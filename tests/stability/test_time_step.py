@@ -70,10 +70,10 @@ def test_fixed_dt_past_the_bound_blows_up_and_the_watchdog_recovers(tmp_path, mo
     # Hard: past the bound the tank's oscillation grows by a factor per step; without the
     # watchdog it trips the watchdog's own criteria within 1 s (measured on the lattice
     # jittered by 0.04 dx, at 6x: six particles through the side wall at t = 0.91 s; at 7x:
-    # two at 0.43 s). With it, the run goes back to its last snapshot, halves
-    # the step and completes. Before the umbrella scan of engine.free_surface it blew up at
-    # 2.5x (density error 0.35 at 0.71 s) and at 3x (two particles through the side wall at
-    # 0.67 s); with it the tank holds the 1 s at 2.5, 3, 3.5, 4 and 5x.
+    # two at 0.43 s). With it, the run goes back to its last snapshot, halves the step and
+    # completes. Before the umbrella scan of engine.free_surface it blew up at 2.5x (density
+    # error 0.35 at 0.71 s) and at 3x (two particles through the side wall at 0.67 s); with
+    # it the tank holds the 1 s at 2.5, 3, 3.5, 4 and 5x.
     data, dt = _fixed(factor)
     scene = load_scene(data)
     particles = _jittered(scene)
