@@ -3,11 +3,15 @@
 A small still tank at the scene's dx, time step and h/dx is run for each candidate alpha; the
 one with the least pressure error against hydrostatics plus density drift wins. The lattice is
 jittered (0.05 dx, fixed seed) so that it is not already in exact equilibrium, as a particle
-model of real terrain never is. Results are cached per (dimensions, dx, dt, h/dx, beta).
+model of real terrain never is. Results are cached per calibration tank (its scene JSON: dx,
+dt, h/dx, rho0, free-surface and solver settings) and per engine source: a choice made by an
+earlier engine is not reused, since a change to the step can move the best alpha.
 """
 
 from __future__ import annotations
 
+import functools
+import hashlib
 import json
 import math
 import os
@@ -39,9 +43,20 @@ def _cache_path() -> Path:
     return Path(base) / "alpha.json"
 
 
-def _key(scene: Scene, dt: float) -> str:
-    return (f"{scene.dimensions}:{scene.dx:.6g}:{dt:.6g}:{scene.h_over_dx:.4g}:"
-            f"{scene.free_surface.beta:.4g}:{scene.rho0:.6g}")
+@functools.cache
+def engine_digest() -> str:
+    """A hash of the engine's Python source (every module under engine/)."""
+    root = Path(__file__).resolve().parent
+    digest = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        digest.update(path.relative_to(root).as_posix().encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def cache_key(tank: Scene) -> str:
+    scene = hashlib.sha256(tank.model_dump_json().encode()).hexdigest()[:16]
+    return f"{tank.dimensions}d:dx={tank.dx:.6g}:{scene}:{engine_digest()}"
 
 
 def tank_scene(scene: Scene, dt: float) -> Scene:
@@ -90,14 +105,13 @@ def score_alpha(tank: Scene, alpha: float) -> float:
 
 
 def calibrate_alpha(scene: Scene) -> AlphaChoice:
-    dt = nominal_dt(scene)
-    key = _key(scene, dt)
+    tank = tank_scene(scene, nominal_dt(scene))
+    key = cache_key(tank)
     path = _cache_path()
     cache = json.loads(path.read_text()) if path.exists() else {}
     if key in cache:
         entry = cache[key]
         return AlphaChoice(entry["alpha"], entry["scores"], cached=True)
-    tank = tank_scene(scene, dt)
     raw = {str(a): score_alpha(tank, a) for a in CANDIDATES}
     best = min(CANDIDATES, key=lambda a: raw[str(a)])
     # A candidate that blew up has no score (None in JSON, which has no infinity).
