@@ -116,6 +116,8 @@ def calibrate_alpha(scene: Scene) -> AlphaChoice:
     best = min(CANDIDATES, key=lambda a: raw[str(a)])
     # A candidate that blew up has no score (None in JSON, which has no infinity).
     scores = {k: (v if math.isfinite(v) else None) for k, v in raw.items()}
+    # Choices of earlier engines can never be hit again: drop them.
+    cache = {k: v for k, v in cache.items() if k.endswith(engine_digest())}
     cache[key] = {"alpha": best, "scores": scores}
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + f".tmp{os.getpid()}")

@@ -31,7 +31,7 @@ def test_a_choice_of_this_engine_is_reused(cache_dir):
     assert (choice.alpha, choice.scores, choice.cached) == (0.2, {"0.2": 0.001}, True)
 
 
-def test_a_choice_of_another_engine_is_not_reused(cache_dir, monkeypatch):
+def test_a_choice_of_another_engine_is_not_reused_and_is_dropped(cache_dir, monkeypatch):
     with monkeypatch.context() as older:
         older.setattr(alpha, "engine_digest", lambda: "an-older-engine")
         stale = _key()
@@ -40,7 +40,7 @@ def test_a_choice_of_another_engine_is_not_reused(cache_dir, monkeypatch):
     assert not choice.cached
     assert set(choice.scores) == {str(a) for a in alpha.CANDIDATES}
     cache = json.loads((cache_dir / "alpha.json").read_text())
-    assert set(cache) == {stale, _key()}
+    assert set(cache) == {_key()}  # the stale choice is dropped
     assert cache[_key()]["alpha"] == choice.alpha
 
 
