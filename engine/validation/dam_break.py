@@ -10,6 +10,10 @@ took a finite time to open; the simulated T is shifted by TIME_SHIFT = 0.15 (wit
 0.1-0.2 used in published comparisons, see shared/validation/README.md), a fixed value, not
 fitted per run.
 
+That front counts a tongue of any thickness from about two spacings up, so it moves with dx.
+`layer_front` is a diagnostic that does not: the largest x where the water is at least a given
+depth (in metres), for telling how much of a lead over the laboratory is a thin tongue.
+
 The same experiment's residual column (Table 6: the water height H = h / 2a at the back wall
 against tau = t sqrt(g/a) = T / sqrt 2) is a second measure over the same T <= 3, on the same
 shifted clock. The height at the wall is the top of the fluid within dx of it, plus dx / 2.
@@ -50,6 +54,16 @@ def front(position: np.ndarray, dx: float) -> float:
     tree = cKDTree(position)
     counts = np.array([len(n) for n in tree.query_ball_point(position, 1.5 * dx)])
     return float(position[counts >= 3, 0].max())
+
+
+def layer_front(position: np.ndarray, dx: float, depth: float) -> float:
+    """The far edge of the last dx-wide column whose water (its top fluid particle + dx / 2)
+    is at least `depth` deep; 0 if none is."""
+    columns = np.floor(position[:, 0] / dx).astype(np.int64)
+    top = np.full(columns.max() + 1, -np.inf)
+    np.maximum.at(top, columns, position[:, 1] + 0.5 * dx)
+    deep = np.flatnonzero(top >= depth)
+    return float((deep.max() + 1) * dx) if deep.size else 0.0
 
 
 def residual_height(position: np.ndarray, dx: float) -> float:

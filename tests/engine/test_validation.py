@@ -58,9 +58,18 @@ def test_dam_break_surge_front_and_residual_column_converge(validation_dir) -> N
         times, fronts, heights, _ = run_dam_break(res)
         errors[res] = dam_break.rms_error(times, fronts, ref)
         height_errors[res] = dam_break.height_rms_error(times, heights, href)
-    # Measured: front 0.227 at a/dx = 10, 0.044 at a/dx = 20 (T shifted by 0.15 for the gate);
-    # residual height H = h / 2a at the back wall 0.061 and 0.058 (0.045 at 40, 0.042 at 80).
+    # Measured: front 0.176 at a/dx = 10, 0.040 at a/dx = 20 (T shifted by 0.15 for the gate);
+    # residual height H = h / 2a at the back wall 0.065 and 0.056 (0.044 at 40, 0.042 at 80).
     assert errors[20] < errors[10]
     assert errors[20] < 0.08
     assert height_errors[20] < height_errors[10]
     assert height_errors[20] < 0.06
+
+
+def test_layer_front_is_the_last_column_at_least_that_deep() -> None:
+    dx = 0.01  # a staircase: column i (of 10) holds 10 - i particles, so it is (10 - i) dx deep
+    staircase = np.array([((i + 0.5) * dx, (j + 0.5) * dx) for i in range(10)
+                          for j in range(10 - i)])
+    assert dam_break.layer_front(staircase, dx, 3 * dx) == pytest.approx(8 * dx)
+    assert dam_break.layer_front(staircase, dx, 0.5 * dx) == pytest.approx(10 * dx)
+    assert dam_break.layer_front(staircase, dx, 11 * dx) == 0.0
