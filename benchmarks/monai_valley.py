@@ -1,12 +1,14 @@
 """Monai Valley in 3-D against the laboratory: gauges 5, 7, 9 and the run-up near (5.1575, 1.88).
 
     /work/venv/bin/python benchmarks/monai_valley.py [--dx 0.05] [--duration 25]
-        [--result DIR | --run-dir DIR] [--out runs/monai_valley.json]
+        [--result DIR | --run-dir DIR | --checkpoint DIR] [--out runs/monai_valley.json]
         [--plot docs/images/monai_gauges.png]
 
 Runs examples/monai_valley_wave.json (the laboratory input wave at x = 0 through the inflow
 effect, reflective walls elsewhere, open top; watchdog on) at the given spacing, or with
---result analyses a finished run's directory instead. Needs the terrain STL
+--result analyses a finished run's directory instead; --checkpoint the latest checkpoint of an
+unfinished one (--run-dir, interrupted or still running: gauges and run-up up to the
+checkpoint's time, the given --dx). Needs the terrain STL
 (`runup terrain monai`). Prints and writes per channel the peak amplitude and time against
 the record and the RMS over 10-25 s (engine.validation.monai), the run-up, the wall time and
 the watchdog's rollbacks; plots the three channels against the record.
@@ -27,6 +29,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.append(str(ROOT))  # after PYTHONPATH, so another checkout can be measured
 
 import engine  # noqa: E402
+from engine.checkpoint import load_checkpoint  # noqa: E402
 from engine.progress import Progress  # noqa: E402
 from engine.validation import monai  # noqa: E402
 
@@ -57,22 +60,43 @@ def _print_progress(p: Progress) -> None:
 
 def analyse(result_dir: Path) -> dict:
     h5 = result_dir / "result.h5"
-    t_obs, observed = monai.measured_gauges(VALIDATION)
     with h5py.File(h5, "r") as f:
         g = f["effects/gauges"]
         t_run, eta_run = g["time"][()], g["eta"][()]
         scene = json.loads(f.attrs["scene"])
-    names = [point["name"] for point in scene["effects"]["gauges"]["points"]]
-    channels = {name: monai.gauge_errors(t_run, eta_run[:, names.index(name)], t_obs,
-                                         observed[name]) for name in monai.CHANNELS}
     report = json.loads((result_dir / "report.json").read_text())
-    observed_runup = monai.observed_runup(VALIDATION)[0]["runup"]
-    return {"dx": scene["dx"], "channels": channels, "runup": monai.runup_near(h5),
-            "runup_observed": [min(observed_runup), max(observed_runup)],
+    return {**_gauges_and_runup(scene, t_run, eta_run, h5),
             "simulated_s": report["simulated_s"], "steps": report["steps"],
             "fluid": report["particles"]["fluid"],
             "rollbacks": report["watchdog"]["rollbacks"], "max_speed": report["max_speed"],
-            "wall_s": report["wall_s"],
+            "wall_s": report["wall_s"]}
+
+
+def analyse_checkpoint(run_dir: Path, dx: float) -> dict:
+    """The same figures from the latest checkpoint of an unfinished run (engine.checkpoint):
+    the gauges' record so far, the inundation grid kept beside it, the wall time to it."""
+    state, meta = load_checkpoint(run_dir / "checkpoint.h5")
+    gauges = state.effects["gauges"]
+    scene = {**json.loads(SCENE.read_text()), "dx": dx}
+    grid = run_dir / "checkpoint.h5.inundation.h5"
+    return {**_gauges_and_runup(scene, np.asarray(gauges["time"]), np.asarray(gauges["eta"]),
+                                grid),
+            "unfinished": True, "simulated_s": state.time, "steps": state.step,
+            # At the first step, as the finished run's report counts them (the inflow adds more).
+            "fluid": int(meta["diagnostics"]["n_fluid"][0]), "rollbacks": len(meta["events"]),
+            "max_speed": max(meta["diagnostics"]["max_speed"]),
+            "wall_s": meta["wall_before"]}
+
+
+def _gauges_and_runup(scene: dict, t_run: np.ndarray, eta_run: np.ndarray,
+                      inundation_h5: Path) -> dict:
+    t_obs, observed = monai.measured_gauges(VALIDATION)
+    names = [point["name"] for point in scene["effects"]["gauges"]["points"]]
+    channels = {name: monai.gauge_errors(t_run, eta_run[:, names.index(name)], t_obs,
+                                         observed[name]) for name in monai.CHANNELS}
+    observed_runup = monai.observed_runup(VALIDATION)[0]["runup"]
+    return {"dx": scene["dx"], "channels": channels, "runup": monai.runup_near(inundation_h5),
+            "runup_observed": [min(observed_runup), max(observed_runup)],
             "series": {"t": t_run.tolist(),
                        **{n: eta_run[:, names.index(n)].tolist() for n in monai.CHANNELS}}}
 
@@ -110,12 +134,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--duration", type=float, default=25.0)
     ap.add_argument("--result", type=Path, help="analyse this finished run instead of running")
     ap.add_argument("--run-dir", type=Path, help="run (or resume a run) in this directory")
+    ap.add_argument("--checkpoint", type=Path,
+                    help="analyse the latest checkpoint of an unfinished run in this directory")
     ap.add_argument("--out", type=Path, default=ROOT / "runs" / "monai_valley.json")
     ap.add_argument("--plot", type=Path, default=ROOT / "runs" / "monai_gauges.png")
     args = ap.parse_args(argv)
-    if args.result is None:
-        args.result = run(args.dx, args.duration, args.run_dir)
-    summary = analyse(args.result)
+    if args.checkpoint is not None:
+        summary = analyse_checkpoint(args.checkpoint, args.dx)
+    else:
+        summary = analyse(args.result or run(args.dx, args.duration, args.run_dir))
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(summary, indent=1))
     plot(summary, args.plot)
