@@ -284,12 +284,7 @@ class Simulation:
         # (engine.operators.pressure_acceleration); it is explicit, so where it is far above
         # the scene's hydrostatic scale (an impact) it is capped there: uncapped, the lagged
         # impact pressure at a thinning sheet made the 1:10 run-up blow up at 0.23 s.
-        # At a free-surface particle the pressure is prescribed, so its own value serves: with
-        # p^n the change of p_s between steps (a particle just flagged, p_s following the row
-        # gap) pushed it along the cut side of its support; a solitary wave 8 spacings deep
-        # then ran 8 % fast instead of 0.5 % slow (benchmarks/long_wave_celerity.py).
         p_ref = np.clip(p_last, -self.p_ref_cap, self.p_ref_cap)
-        p_ref[role == DIRICHLET] = p_fixed[role == DIRICHLET]
         acc = pressure_acceleration(pos, p, p_ref, nbrs.indptr, nbrs.nbr, nbrs.fij, self.volume,
                                     is_fluid, self.rho_g, self.rho0, wet)
         tic = _lap(phases, "sums", tic)
