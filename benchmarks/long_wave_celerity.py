@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 import tempfile
 from pathlib import Path
@@ -26,6 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.append(str(ROOT))  # after PYTHONPATH, so another checkout can be measured
 
 import engine  # noqa: E402
+from engine.effects.inflow import solitary_wave  # noqa: E402
 
 G = 9.81
 DEPTH = 0.1
@@ -36,8 +36,7 @@ GAUGES = (1.5, 4.5)
 def scene(rows: int, amplitude: float) -> tuple[dict, float, float]:
     """The scene, the solitary wave's speed and its crest time at the side."""
     a = amplitude * DEPTH
-    k = math.sqrt(3 * a / (4 * DEPTH**3))
-    c = math.sqrt(G * (DEPTH + a))
+    c, k = solitary_wave(a, DEPTH, G)
     t0 = 2.5 / (k * c)
     return {"version": 1, "name": f"long-wave-{rows}", "dimensions": 2,
             "domain": {"min": [0, 0], "max": [LENGTH, 2.5 * DEPTH]},
@@ -65,14 +64,14 @@ def crest(t: np.ndarray, eta: np.ndarray) -> tuple[float, float]:
 
 def measure(rows: int, amplitude: float) -> dict:
     data, c, t0 = scene(rows, amplitude)
-    out = tempfile.mkdtemp(prefix="runup-celerity-")
-    try:
-        report = engine.run(data, out).report
-    except engine.SimulationError as exc:
-        return {"rows": rows, "failed": str(exc)}
-    with h5py.File(Path(out) / "result.h5", "r") as f:
-        t = f["effects/gauges/time"][()]
-        eta = f["effects/gauges/eta"][()] - DEPTH
+    with tempfile.TemporaryDirectory(prefix="runup-celerity-") as out:
+        try:
+            report = engine.run(data, out).report
+        except engine.SimulationError as exc:
+            return {"rows": rows, "failed": str(exc)}
+        with h5py.File(Path(out) / "result.h5", "r") as f:
+            t = f["effects/gauges/time"][()]
+            eta = f["effects/gauges/eta"][()] - DEPTH
     (ta, ha), (tb, hb) = (crest(t, eta[:, i]) for i in range(2))
     speed = (GAUGES[1] - GAUGES[0]) / (tb - ta)
     return {"rows": rows, "dx": DEPTH / rows, "speed_ratio": speed / c,

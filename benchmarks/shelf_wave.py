@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 import tempfile
 from pathlib import Path
@@ -30,6 +29,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.append(str(ROOT))  # after PYTHONPATH, so another checkout can be measured
 
 import engine  # noqa: E402
+from engine.effects.inflow import solitary_wave  # noqa: E402
 
 DEEP, SHALLOW = 0.135, 0.03
 TOE, TOP, LENGTH = 0.5, 4.0, 4.6
@@ -51,8 +51,8 @@ def bed(x: np.ndarray, depth: float) -> np.ndarray:
 
 
 def solitary_crest_time(depth: float) -> float:
-    c = math.sqrt(G * (depth + AMPLITUDE))
-    return 2.5 / (math.sqrt(3 * AMPLITUDE / (4 * depth**3)) * c)
+    c, k = solitary_wave(AMPLITUDE, depth, G)
+    return 2.5 / (k * c)
 
 
 def scene(dx: float, wave: str) -> dict:

@@ -116,6 +116,13 @@ def buffer_bed(scene: Scene, model: Any) -> np.ndarray:
     return np.concatenate(pts) if pts else np.zeros((0, d))
 
 
+
+def solitary_wave(amplitude: float, depth: float, g: float = 9.81) -> tuple[float, float]:
+    """Speed c = sqrt(g (d + A)) and wave number k = sqrt(3 A / (4 d^3)) of the solitary wave
+    eta = A sech^2(k (x - c t))."""
+    return math.sqrt(g * (depth + amplitude)), math.sqrt(3.0 * amplitude / (4.0 * depth**3))
+
+
 class _Record:
     """eta(t) and u(t) of the inflow, and the travelled distance s(t) = int_0^t u."""
 
@@ -128,8 +135,7 @@ class _Record:
             self._u = lambda t: np.full_like(np.asarray(t, float), spec.velocity)
         elif spec.solitary is not None:
             a, d0, t0 = spec.solitary.amplitude, spec.solitary.depth, spec.solitary.crest_time
-            c = math.sqrt(g * (d0 + a))
-            k = math.sqrt(3.0 * a / (4.0 * d0**3))
+            c, k = solitary_wave(a, d0, g)
             self._eta = lambda t: a / np.cosh(k * c * (np.asarray(t, float) - t0)) ** 2
             self._u = lambda t: c * self._eta(t) / (d0 + self._eta(t))
         else:

@@ -30,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
+from engine.effects.inflow import solitary_wave
 from engine.scene import Scene
 
 DEPTH = 0.3  # m, the laboratory's depths were 20-38 cm
@@ -54,9 +55,8 @@ def laboratory(validation_dir: Path, h_over_d: float = H_OVER_D) -> float:
 
 
 def crest_time() -> float:
-    a, d = H_OVER_D * DEPTH, DEPTH
-    k = math.sqrt(3.0 * a / (4.0 * d**3))
-    return CREST_SECH / (k * math.sqrt(G * (d + a)))
+    c, k = solitary_wave(H_OVER_D * DEPTH, DEPTH, G)
+    return CREST_SECH / (k * c)
 
 
 def toe() -> float:
