@@ -26,11 +26,25 @@ the surface alone). Scanning from 0.5 up, the shelf failed at 9.9 s from such a 
 step; from 0.85 up, 3 of the 112 jittered runs of benchmarks/stability_long.py blew up (none
 from 0.90 up, nor with density alone). docs/engine.md has the measurements.
 
-Value: the outermost particles sit half a spacing inside the surface, so their pressure is the
-weight of that half layer, p_s = rho0 max(0, -g . n) dx / 2 with n the outward normal (minus
-the direction of the kernel-sum gradient over fluid and wet walls). It is rho0 |g| dx / 2
-under a level surface and 0 on a vertical face or a splash. With p_s = 0, a still tank's
-bottom pressure would be off by half a layer's weight.
+Value: the outermost particles sit half a row inside the surface, so their pressure is the
+weight of that half row, p_s = rho0 max(0, -g . n) d / 2 with n the outward normal (minus the
+direction of the kernel-sum gradient over fluid and wet walls) and d the gap to the row under
+them. It is rho0 |g| dx / 2 under a level surface at rest and 0 on a vertical face or a
+splash; with p_s = 0 a still tank's bottom pressure would be off by half a layer's weight.
+d follows the water: under a wave crest the columns stretch (incompressible particles, drawn
+together along the surface, move apart across it: the row gap is dx (1 + eta / h) in a long
+wave), and with d fixed at dx the pressure under the crest fell short by rho0 g eta dx / 2h,
+a pressure gradient short by 1 / (2N) on water N rows deep: a solitary wave ran 1 / (4N) slow
+(10 % at N = 4, 3 % at N = 8; benchmarks/long_wave_celerity.py). d is the gap along the
+normal to the nearest fluid particle under each surface particle (within half a spacing of
+the normal line), averaged over the surface particles within SMOOTH dx, and used only where
+that stretch is smooth: at least three such particles, each with a gap of 0.8-1.4 dx, spread
+by under SPREAD dx. Elsewhere (disorder next to an inflow buffer, a tongue one particle
+thick, a splash) d = dx: particle-scale gaps there are disorder, not a stretch, and following
+them raised the spurious speeds next to an inflow buffer by a third. And only what the
+smoothed gap differs from dx by beyond BAND dx counts (a soft dead band): water at rest on a
+lattice jittered by 0.01 dx has gaps of dx +- 0.02 dx, and with that noise in p_s 4 of 112
+jittered runs of benchmarks/stability_long.py (thin levees at rest) blew up.
 """
 
 from __future__ import annotations
@@ -41,6 +55,9 @@ import numpy as np
 SCAN = 4.0 / 3.0  # the umbrella's size, in spacings (Marrone et al. 2010 with h = 4/3 dx)
 SCAN_FROM = 0.90  # fluid fractions from here to beta go through the scan; below, surface
 OCCUPIED = 0.5  # a wall counts as something in the umbrella from this wetness up
+SMOOTH = 2.0  # the row gap under the surface is averaged over surface particles this near (dx)
+SPREAD = 0.1  # ... if their gaps differ by less than this (dx): a smooth stretch, not disorder
+BAND = 0.03  # ... and only what exceeds dx by more than this (dx) counts (soft dead band)
 
 
 def fluid_fraction(rho: np.ndarray, rho_wall: np.ndarray, rho_lattice: float) -> np.ndarray:
@@ -114,17 +131,64 @@ def _covered(pos, is_fluid, candidate, indptr, nbr, fij, wet, scan):
 
 @nb.njit(cache=True, parallel=True)
 def surface_pressure(pos, is_fluid, free, indptr, nbr, fij, rho_g, dx, wet):
+    """p_s = rho0 max(0, -g . n) d / 2 at free-surface particles, d the row gap under the
+    surface (the module's docstring)."""
     n, dim = pos.shape
-    out = np.zeros(n)
+    weight = np.zeros(n)  # rho0 max(0, -g . n)
+    gap = np.zeros(n)
     for i in nb.prange(n):
         if not free[i]:
             continue
         inward, found = _inward(i, pos, is_fluid, indptr, nbr, fij, wet, dim)
         if not found:
             continue
-        # outward normal n = -inward; p = rho0 max(0, -g . n) dx / 2
         gn = 0.0
         for a in range(dim):
             gn += rho_g[a] * inward[a]
-        out[i] = max(gn, 0.0) * 0.5 * dx
+        weight[i] = max(gn, 0.0)
+        gap[i] = _row_gap(i, inward, pos, is_fluid, indptr, nbr, dx)
+    out = np.zeros(n)
+    reach2 = (SMOOTH * dx) ** 2
+    for i in nb.prange(n):
+        if weight[i] == 0.0:
+            continue
+        total, count, low, high = 0.0, 0, np.inf, 0.0
+        for k in range(indptr[i], indptr[i + 1]):
+            j = nbr[k]
+            if weight[j] == 0.0:
+                continue
+            r2 = 0.0
+            for a in range(dim):
+                r2 += (pos[i, a] - pos[j, a]) ** 2
+            if r2 <= reach2:
+                total += gap[j]
+                count += 1
+                low, high = min(low, gap[j]), max(high, gap[j])
+        regular = count >= 3 and low > 0.0 and high - low < SPREAD * dx
+        stretch = total / count - dx if regular else 0.0
+        # soft dead band: the lattice's own disorder (a few hundredths of dx) is not a stretch
+        stretch = np.sign(stretch) * max(abs(stretch) - BAND * dx, 0.0)
+        out[i] = weight[i] * 0.5 * (dx + stretch)
     return out
+
+
+@nb.njit(cache=True, inline="always")
+def _row_gap(i, inward, pos, is_fluid, indptr, nbr, dx):
+    """Distance along the inward normal to the nearest fluid particle under i, within half a
+    spacing of the normal line, if it is a regular one (0.8-1.4 dx); else 0."""
+    best = np.inf
+    for k in range(indptr[i], indptr[i + 1]):
+        j = nbr[k]
+        if j == i or not is_fluid[j]:
+            continue
+        along = 0.0
+        r2 = 0.0
+        for a in range(pos.shape[1]):
+            d = pos[j, a] - pos[i, a]
+            along += d * inward[a]
+            r2 += d * d
+        if along < 0.5 * dx:
+            continue
+        if r2 - along * along < 0.25 * dx * dx and along < best:
+            best = along
+    return best if 0.8 * dx <= best <= 1.4 * dx else 0.0

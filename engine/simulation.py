@@ -284,7 +284,16 @@ class Simulation:
         # (engine.operators.pressure_acceleration); it is explicit, so where it is far above
         # the scene's hydrostatic scale (an impact) it is capped there: uncapped, the lagged
         # impact pressure at a thinning sheet made the 1:10 run-up blow up at 0.23 s.
+        # At a particle that was at the surface last step too (its pressure no more than one
+        # row's weight) the pressure is prescribed, so its own p_s serves: with p^n, the change
+        # of p_s between steps (p_s follows the row gap) pushed it along the cut side of its
+        # support, and a solitary wave 8 rows deep ran 5 % fast, not at c
+        # (benchmarks/long_wave_celerity.py). A particle just flagged keeps p^n: given p_s,
+        # the particles flagged at the edge of an inflow buffer in a 4 mm wave were kicked to
+        # 0.25-0.29 m/s (0.15 with p^n; tests/effects/test_inflow_outflow.py).
         p_ref = np.clip(p_last, -self.p_ref_cap, self.p_ref_cap)
+        carried = (role == DIRICHLET) & (p_last <= np.linalg.norm(self.rho_g) * sc.dx)
+        p_ref[carried] = p_fixed[carried]
         acc = pressure_acceleration(pos, p, p_ref, nbrs.indptr, nbrs.nbr, nbrs.fij, self.volume,
                                     is_fluid, self.rho_g, self.rho0, wet)
         tic = _lap(phases, "sums", tic)

@@ -4,7 +4,7 @@ disorder inside the water is not, although it lowers the density as much."""
 import numpy as np
 import pytest
 
-from engine.free_surface import SCAN_FROM, detect, fluid_fraction
+from engine.free_surface import BAND, SCAN_FROM, detect, fluid_fraction, surface_pressure
 from engine.neighbours import CellGrid, find_neighbours
 from engine.simulation import lattice_density
 
@@ -90,3 +90,61 @@ def test_the_top_of_ruffled_water_is_surface(dim: int) -> None:
     central = np.all(np.abs(lattice[:, :-1] - lattice[:, :-1].mean(0)) < 5 * DX, axis=1)
     top = central & np.isclose(lattice[:, -1], (JUMBLED_ROWS - 0.5) * DX)
     assert _free(pos)[0][top].all()
+
+
+def _surface_pressure(pos: np.ndarray) -> np.ndarray:
+    """p_s over rho0 |g| dx / 2 (the weight of half a spacing of water) at each particle, with
+    fluid only, gravity along -z."""
+    dim = pos.shape[1]
+    n = len(pos)
+    grid = CellGrid.covering(pos.min(0), pos.max(0), 3 * DX)
+    no_walls = np.zeros(n, dtype=bool)
+    nbrs = find_neighbours(pos, grid, DX, 1000.0 * DX**dim, no_walls)
+    free, _ = _free(pos)
+    rho_g = np.zeros(dim)
+    rho_g[-1] = -1000.0 * 9.81
+    p = surface_pressure(pos, ~no_walls, free, nbrs.indptr, nbrs.nbr, nbrs.fij, rho_g, DX,
+                         np.zeros(n))
+    return p / (1000.0 * 9.81 * DX / 2)
+
+
+def _top_centre(lattice: np.ndarray) -> np.ndarray:
+    central = np.all(np.abs(lattice[:, :-1] - lattice[:, :-1].mean(0)) < 3 * DX, axis=1)
+    return central & np.isclose(lattice[:, -1], (ROWS - 0.5) * DX)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_the_surface_pressure_follows_the_stretch_under_the_surface(dim: int) -> None:
+    # The top row lifted by 0.1 dx (a column stretched under a crest): the half row above it
+    # weighs (dx + 0.1 dx - BAND dx) / 2; on the lattice, dx / 2.
+    lattice = _lattice(dim)
+    top = _top_centre(lattice)
+    assert _surface_pressure(lattice)[top] == pytest.approx(1.0, abs=1e-9)
+    lifted = lattice.copy()
+    lifted[np.isclose(lattice[:, -1], (ROWS - 0.5) * DX), -1] += 0.1 * DX
+    # (abs 1e-3: the normal tilts by a few hundredths of a radian toward the block's sides)
+    assert _surface_pressure(lifted)[top] == pytest.approx(1.0 + 0.1 - BAND, abs=1e-3)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_the_lattices_own_disorder_is_not_a_stretch(dim: int) -> None:
+    # Water at rest jittered by 0.01 dx: row gaps of dx +- 0.02 dx, inside the dead band, so
+    # p_s stays the weight of half a spacing (times the tilt of the normal, under 1e-3);
+    # following that noise, water at rest by a thin levee blew up (docs/engine.md).
+    lattice = _lattice(dim)
+    rng = np.random.default_rng(3)
+    jittered = lattice + rng.uniform(-0.01, 0.01, lattice.shape) * DX
+    p = _surface_pressure(jittered)[_top_centre(lattice)]
+    assert p.max() <= 1.0 and p.min() > 0.999
+
+
+def test_an_uneven_row_under_the_surface_is_not_a_stretch() -> None:
+    # Top particles lifted by 0 and 0.2 dx in turn: gaps spread by 0.2 dx, disorder (as next
+    # to an inflow buffer), not the smooth stretch of a wave, so d = dx.
+    lattice = _lattice(2)
+    top_row = np.isclose(lattice[:, -1], (ROWS - 0.5) * DX)
+    uneven = lattice.copy()
+    every_other = top_row & (np.rint(lattice[:, 0] / DX - 0.5) % 2 == 1)
+    uneven[every_other, -1] += 0.2 * DX
+    p = _surface_pressure(uneven)[_top_centre(lattice)]
+    assert p == pytest.approx(1.0, abs=0.02)
