@@ -22,13 +22,13 @@ import sys
 import tempfile
 from pathlib import Path
 
-import h5py
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.append(str(ROOT))  # after PYTHONPATH, so another checkout can be measured
 
 import engine  # noqa: E402
+from engine.effects.gauges import read_gauges  # noqa: E402
 from engine.effects.inflow import solitary_wave  # noqa: E402
 
 DEEP, SHALLOW = 0.135, 0.03
@@ -86,14 +86,13 @@ def linear_arrival(x: float, wave: str, depth: float) -> float:
 
 
 def measure(dx: float, wave: str) -> dict:
-    out = tempfile.mkdtemp(prefix="runup-shelf-")
-    try:
-        report = engine.run(scene(dx, wave), out).report
-    except engine.SimulationError as exc:
-        return {"dx": dx, "failed": str(exc)}
-    with h5py.File(Path(out) / "result.h5", "r") as f:
-        t = f["effects/gauges/time"][()]
-        eta = f["effects/gauges/eta"][()] - lattice_depth(dx)  # they read the surface's height
+    with tempfile.TemporaryDirectory(prefix="runup-shelf-") as out:
+        try:
+            report = engine.run(scene(dx, wave), out).report
+        except engine.SimulationError as exc:
+            return {"dx": dx, "failed": str(exc)}
+        t, eta = read_gauges(Path(out) / "result.h5")
+    eta = eta - lattice_depth(dx)  # they read the surface's height
     window = 1.0 if wave == "solitary" else 1.5
     gauges = []
     for i, x in enumerate(GAUGES):

@@ -38,8 +38,10 @@ at t = 0. A dam-break gauge in the column falls from 2a to 1.22a by T = 2; one o
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+import h5py
 import numba as nb
 import numpy as np
 
@@ -94,6 +96,12 @@ def column_sums(points, pos_h, vel_h, h, col_lo, ncol, dx, origin_h):
             if lin >= 0:
                 occupied[g, lin] = True
     return s, su, occupied
+
+
+def read_gauges(result_h5: Path) -> tuple[np.ndarray, np.ndarray]:
+    """The sample times (n) and surface heights eta (n, gauges) a run wrote to result.h5."""
+    with h5py.File(result_h5, "r") as f:
+        return f["effects/gauges/time"][()], f["effects/gauges/eta"][()]
 
 
 class Gauges(Effect):

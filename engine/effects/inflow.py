@@ -116,7 +116,6 @@ def buffer_bed(scene: Scene, model: Any) -> np.ndarray:
     return np.concatenate(pts) if pts else np.zeros((0, d))
 
 
-
 def solitary_wave(amplitude: float, depth: float, g: float = 9.81) -> tuple[float, float]:
     """Speed c = sqrt(g (d + A)) and wave number k = sqrt(3 A / (4 d^3)) of the solitary wave
     eta = A sech^2(k (x - c t))."""

@@ -12,10 +12,10 @@ from __future__ import annotations
 import tempfile
 from pathlib import Path
 
-import h5py
 import numpy as np
 
 import engine
+from engine.effects.gauges import read_gauges
 from engine.effects.inflow import solitary_wave
 
 G = 9.81
@@ -63,9 +63,8 @@ def measure(rows: int, amplitude: float = 0.1) -> dict:
             report = engine.run(data, out).report
         except engine.SimulationError as exc:
             return {"rows": rows, "failed": str(exc)}
-        with h5py.File(Path(out) / "result.h5", "r") as f:
-            t = f["effects/gauges/time"][()]
-            eta = f["effects/gauges/eta"][()] - DEPTH
+        t, eta = read_gauges(Path(out) / "result.h5")
+    eta = eta - DEPTH
     (ta, ha), (tb, hb) = (crest(t, eta[:, i]) for i in range(2))
     speed = (GAUGES[1] - GAUGES[0]) / (tb - ta)
     return {"rows": rows, "dx": DEPTH / rows, "speed_ratio": speed / c,

@@ -20,17 +20,20 @@ def _lattice(dim: int, width: int = 12, rows: int = ROWS) -> np.ndarray:
     return (grid + 0.5) * DX
 
 
-def _free(pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Detection, and the fluid fraction it starts from, with fluid only (no walls): the
-    box's sides and bottom are surfaces too."""
-    dim = pos.shape[1]
-    n = len(pos)
+def _neighbours(pos: np.ndarray):
+    """Neighbours of fluid only (no walls): the box's sides and bottom are surfaces too."""
     grid = CellGrid.covering(pos.min(0), pos.max(0), 3 * DX)
-    no_walls = np.zeros(n, dtype=bool)
-    nbrs = find_neighbours(pos, grid, DX, 1000.0 * DX**dim, no_walls)
-    rho_lattice = lattice_density(dim, DX, DX, 1000.0)
-    free = detect(pos, nbrs.rho, nbrs.rho_wall, ~no_walls, BETA, rho_lattice, nbrs.indptr,
-                  nbrs.nbr, nbrs.fij, np.zeros(n), DX)
+    return find_neighbours(pos, grid, DX, 1000.0 * DX ** pos.shape[1],
+                           np.zeros(len(pos), dtype=bool))
+
+
+def _free(pos: np.ndarray, nbrs=None) -> tuple[np.ndarray, np.ndarray]:
+    """Detection, and the fluid fraction it starts from, with fluid only."""
+    nbrs = _neighbours(pos) if nbrs is None else nbrs
+    n = len(pos)
+    rho_lattice = lattice_density(pos.shape[1], DX, DX, 1000.0)
+    free = detect(pos, nbrs.rho, nbrs.rho_wall, np.ones(n, dtype=bool), BETA, rho_lattice,
+                  nbrs.indptr, nbrs.nbr, nbrs.fij, np.zeros(n), DX)
     return free, fluid_fraction(nbrs.rho, nbrs.rho_wall, rho_lattice)
 
 
@@ -95,16 +98,13 @@ def test_the_top_of_ruffled_water_is_surface(dim: int) -> None:
 def _surface_pressure(pos: np.ndarray) -> np.ndarray:
     """p_s over rho0 |g| dx / 2 (the weight of half a spacing of water) at each particle, with
     fluid only, gravity along -z."""
-    dim = pos.shape[1]
     n = len(pos)
-    grid = CellGrid.covering(pos.min(0), pos.max(0), 3 * DX)
-    no_walls = np.zeros(n, dtype=bool)
-    nbrs = find_neighbours(pos, grid, DX, 1000.0 * DX**dim, no_walls)
-    free, _ = _free(pos)
-    rho_g = np.zeros(dim)
+    nbrs = _neighbours(pos)
+    free, _ = _free(pos, nbrs)
+    rho_g = np.zeros(pos.shape[1])
     rho_g[-1] = -1000.0 * 9.81
-    p = surface_pressure(pos, ~no_walls, free, nbrs.indptr, nbrs.nbr, nbrs.fij, rho_g, DX,
-                         np.zeros(n))
+    p = surface_pressure(pos, np.ones(n, dtype=bool), free, nbrs.indptr, nbrs.nbr, nbrs.fij,
+                         rho_g, DX, np.zeros(n))
     return p / (1000.0 * 9.81 * DX / 2)
 
 
