@@ -11,7 +11,10 @@ deep over x = 3-4.5 m), flat to a wall at 4.6 m; the wave enters at x = 0 throug
 effect: a solitary wave of 1 cm (crest at the side at k c t = 2.5) or Monai's laboratory input
 record. Gauges at x = 1, 2, 3, 3.9 m: the incident crest (the largest eta within 1 s, 1.5 s for
 the record, of the linear long-wave arrival, so that the reflection from the wall is not taken)
-against the linear arrival t_0 + int dx / sqrt(g (h(x) + A)), and its height.
+against the linear arrival t_0 + int dx / sqrt(g (h(x) + A)), and its height. And how noisy
+the water is: the share of simulated time in which the largest particle speed exceeds 3 and 10
+times the wave's own particle speed u = c A / h (A the largest eta of the input, c = sqrt(g (h
++ A))): a long wave moves no water faster than that, so the rest is spurious.
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ import sys
 import tempfile
 from pathlib import Path
 
+import h5py
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -85,13 +89,30 @@ def linear_arrival(x: float, wave: str, depth: float) -> float:
     return start + float(np.sum(0.5 * (slowness[1:] + slowness[:-1]) * np.diff(xs)))
 
 
+def wave_speed(wave: str, depth: float) -> float:
+    """u = c A / h, the largest particle speed of the long wave at the wave maker."""
+    amplitude = AMPLITUDE if wave == "solitary" else float(np.loadtxt(RECORD)[:, 1].max())
+    return float(np.sqrt(G * (depth + amplitude)) * amplitude / depth)
+
+
+def time_share_above(result_h5: Path, speed: float) -> float:
+    """The share of simulated time whose steps had a largest speed above `speed` (steps a
+    watchdog rollback threw away, whose time is not below every later step's, left out)."""
+    with h5py.File(result_h5, "r") as f:
+        t, dt, vmax = (f[f"diagnostics/{k}"][()] for k in ("time", "dt", "max_speed"))
+    kept = np.append(t[:-1] < np.minimum.accumulate(t[::-1])[::-1][1:], True)
+    return float(dt[kept & (vmax > speed)].sum() / dt[kept].sum())
+
+
 def measure(dx: float, wave: str) -> dict:
+    u = wave_speed(wave, lattice_depth(dx))
     with tempfile.TemporaryDirectory(prefix="runup-shelf-") as out:
         try:
             report = engine.run(scene(dx, wave), out).report
         except engine.SimulationError as exc:
             return {"dx": dx, "failed": str(exc)}
         t, eta = read_gauges(Path(out) / "result.h5")
+        noisy = {f"{k}x": time_share_above(Path(out) / "result.h5", k * u) for k in (3, 10)}
     eta = eta - lattice_depth(dx)  # they read the surface's height
     window = 1.0 if wave == "solitary" else 1.5
     gauges = []
@@ -104,7 +125,8 @@ def measure(dx: float, wave: str) -> dict:
     return {"dx": dx, "depth": lattice_depth(dx), "shallow_over_dx": SHALLOW / dx,
             "amplitude_over_dx": AMPLITUDE / dx,
             "steps": report["steps"], "wall_s": report["wall_s"],
-            "max_speed": report["max_speed"], "gauges": gauges}
+            "max_speed": report["max_speed"], "wave_speed": u,
+            "time_share_above_wave_speed": noisy, "gauges": gauges}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -122,7 +144,9 @@ def main(argv: list[str] | None = None) -> int:
             continue
         print(f"dx {dx} (shelf {row['shallow_over_dx']:.1f} dx, wave {row['amplitude_over_dx']:.1f}"
               f" dx): {row['steps']} steps, {row['wall_s']:.0f} s, largest speed "
-              f"{row['max_speed']:.2f} m/s")
+              f"{row['max_speed']:.2f} m/s; above 3 / 10 x the wave's {row['wave_speed']:.3f} m/s "
+              f"for {100 * row['time_share_above_wave_speed']['3x']:.0f} / "
+              f"{100 * row['time_share_above_wave_speed']['10x']:.0f} % of the time")
         for g in row["gauges"]:
             print(f"  x = {g['x']} m: crest at {g['crest_s']:.2f} s (linear {g['linear_s']:.2f}, "
                   f"{g['late_s']:+.2f}), {100 * g['height_m']:.2f} cm")
