@@ -34,6 +34,7 @@ sys.path.append(str(ROOT))  # after PYTHONPATH, so another checkout can be measu
 import engine  # noqa: E402
 from engine.effects.gauges import read_gauges  # noqa: E402
 from engine.effects.inflow import solitary_wave  # noqa: E402
+from engine.output.hdf5 import kept_steps  # noqa: E402
 
 DEEP, SHALLOW = 0.135, 0.03
 TOE, TOP, LENGTH = 0.5, 4.0, 4.6
@@ -95,13 +96,14 @@ def wave_speed(wave: str, depth: float) -> float:
     return float(np.sqrt(G * (depth + amplitude)) * amplitude / depth)
 
 
-def time_share_above(result_h5: Path, speed: float) -> float:
-    """The share of simulated time whose steps had a largest speed above `speed` (steps a
-    watchdog rollback threw away, whose time is not below every later step's, left out)."""
+def time_shares_above(result_h5: Path, speeds: dict[str, float]) -> dict[str, float]:
+    """For each named speed, the share of simulated time whose steps had a largest speed above
+    it (steps a watchdog rollback threw away left out)."""
     with h5py.File(result_h5, "r") as f:
         t, dt, vmax = (f[f"diagnostics/{k}"][()] for k in ("time", "dt", "max_speed"))
-    kept = np.append(t[:-1] < np.minimum.accumulate(t[::-1])[::-1][1:], True)
-    return float(dt[kept & (vmax > speed)].sum() / dt[kept].sum())
+    kept = kept_steps(t)
+    return {name: float(dt[kept & (vmax > v)].sum() / dt[kept].sum())
+            for name, v in speeds.items()}
 
 
 def measure(dx: float, wave: str) -> dict:
@@ -112,7 +114,7 @@ def measure(dx: float, wave: str) -> dict:
         except engine.SimulationError as exc:
             return {"dx": dx, "failed": str(exc)}
         t, eta = read_gauges(Path(out) / "result.h5")
-        noisy = {f"{k}x": time_share_above(Path(out) / "result.h5", k * u) for k in (3, 10)}
+        noisy = time_shares_above(Path(out) / "result.h5", {f"{k}x": k * u for k in (3, 10)})
     eta = eta - lattice_depth(dx)  # they read the surface's height
     window = 1.0 if wave == "solitary" else 1.5
     gauges = []

@@ -4,7 +4,8 @@ root attributes: scene (JSON), engine_version, dimensions, dx
 /frames/<k>      attribute time; position (N, d), velocity (N, d), pressure (N), kind (N)
                  kind: 0 fluid, 1 wall, 2 structure wall; only walls near fluid are saved
                  3 inflow buffer (water with a prescribed velocity, outside the domain)
-/diagnostics/<name>  one value per step (time = simulated time after the step)
+/diagnostics/<name>  one value per step (time = simulated time after the step); after a
+                 watchdog rollback the steps it threw away stay in (see kept_steps)
 /effects/<effect>/<name>  arrays an enabled effect records (gauge and load time series,
                  breaches); see engine.effects.<effect>
 Written under a temporary name and renamed into place, so a reader never sees half a file.
@@ -53,3 +54,10 @@ def write_result(
                     g.create_dataset(name, data=np.asarray(values))
     os.replace(tmp, path)
     return path
+
+
+def kept_steps(times: np.ndarray) -> np.ndarray:
+    """Which rows of /diagnostics belong to the run that stands: after a watchdog rollback the
+    time column goes back, and a step is kept if its time is below that of every later step."""
+    later = np.append(np.minimum.accumulate(times[::-1])[::-1][1:], np.inf)  # min of t[i + 1:]
+    return times < later

@@ -36,6 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
+from engine.output.hdf5 import kept_steps
 from engine.particles import FLUID, ParticleSet, build_particles, tank_faces
 from engine.scene import Scene, load_scene
 from engine.simulation import Simulation, State
@@ -298,11 +299,8 @@ def check_result(h5_path: str | Path, scene: Scene, bounds: Bounds) -> Monitor:
             monitor.check_state({k: g[k][()] for k in ("position", "velocity", "pressure",
                                                        "kind")}, float(g.attrs["time"]))
         diag = {k: f["diagnostics"][k][()] for k in f["diagnostics"]}
-    times = diag["time"]
-    suffix_min = np.minimum.accumulate(times[::-1])[::-1]  # min of t[i:]
-    later = np.append(suffix_min[1:], np.inf)  # min of t[i + 1:]
-    kept = np.nonzero(times < later)[0]
-    monitor.discarded = len(times) - len(kept)
+    kept = np.flatnonzero(kept_steps(diag["time"]))
+    monitor.discarded = len(diag["time"]) - len(kept)
     for i in kept:
         monitor.steps += 1
         values = {k: float(v[i]) for k, v in diag.items()}
