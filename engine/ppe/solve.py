@@ -35,6 +35,7 @@ AUTO_AMG_THRESHOLD = 5_000
 # down: rebuilds a little too often rather than too rarely.
 SETUP_ITERATIONS = 40
 SMOOTHER = ("chebyshev", {"degree": 1})
+HIERARCHY_SEED = 0
 
 
 @dataclass(frozen=True)
@@ -134,13 +135,24 @@ class PressureSolver:
 
     def _build(self, matrix: sp.csr_matrix) -> None:
         ordered = matrix.sorted_indices()  # assemble() has dropped the zeros already
-        # A degree-1 Chebyshev (one matvec) instead of pyamg's symmetric Gauss-Seidel (four
-        # sweeps of ~2.5 matvecs each) and a coarse grid solved directly at the ~700 rows of
-        # the second level: more iterations, much cheaper ones (docs/performance.md).
-        self._hierarchy = pyamg.smoothed_aggregation_solver(
-            ordered, symmetry="symmetric", max_coarse=1000, presmoother=SMOOTHER,
-            postsmoother=SMOOTHER,
-        )
+        # pyamg starts its spectral-radius estimates (prolongator smoothing, Chebyshev) from
+        # numpy's global random generator, so the hierarchy, and every pressure after it,
+        # changed from one run to the next; seeded here and restored after.
+        outside = np.random.get_state()
+        np.random.seed(HIERARCHY_SEED)
+        try:
+            # A degree-1 Chebyshev (one matvec) instead of pyamg's symmetric Gauss-Seidel
+            # (four sweeps of ~2.5 matvecs each) and a coarse grid solved directly at the ~700
+            # rows of the second level: more iterations, much cheaper ones. No strength
+            # filter: the default (symmetric, theta 0) keeps every connection, so the
+            # aggregates and the hierarchy are the same, and skipping it saved a third of the
+            # setup (docs/performance.md).
+            self._hierarchy = pyamg.smoothed_aggregation_solver(
+                ordered, symmetry="symmetric", strength=None, max_coarse=1000,
+                presmoother=SMOOTHER, postsmoother=SMOOTHER,
+            )
+        finally:
+            np.random.set_state(outside)
 
     def _cg(self, matrix, rhs, x0, preconditioner, maxiter, atol) -> tuple[np.ndarray, int,
                                                                           bool]:

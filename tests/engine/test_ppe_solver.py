@@ -1,10 +1,11 @@
 """The PPE system's fixed rows and the AMG hierarchy's reuse across steps."""
 
 import numpy as np
+import pyamg
 import scipy.sparse as sp
 
 from engine.ppe.assemble import DIRICHLET, UNKNOWN, assemble
-from engine.ppe.solve import SETUP_ITERATIONS, PressureSolver
+from engine.ppe.solve import HIERARCHY_SEED, SETUP_ITERATIONS, SMOOTHER, PressureSolver
 from engine.ppe.threaded import ThreadedCSR
 
 from .test_operators import setup
@@ -133,3 +134,32 @@ def test_the_threaded_product_is_scipys_bit_for_bit() -> None:
     solver = PressureSolver("amg")
     solver._build(matrix)
     assert isinstance(solver._hierarchy.levels[0].A, ThreadedCSR)
+
+
+def test_a_hierarchy_depends_on_its_matrix_alone() -> None:
+    # pyamg draws the start of its spectral-radius estimates from numpy's global generator;
+    # unseeded, two runs of one scene built different hierarchies and drifted apart.
+    matrix, _, _, _ = poisson(band=3)
+    hierarchies = []
+    for seed in (1, 2):
+        np.random.seed(seed)
+        outside = np.random.get_state()[1].copy()
+        solver = PressureSolver("amg")
+        solver._build(matrix)
+        hierarchies.append(solver._hierarchy)
+        assert np.array_equal(np.random.get_state()[1], outside)  # the caller's draws unmoved
+    first, second = (h.levels[0].P for h in hierarchies)
+    assert first.shape[1] > 1 and (first != second).nnz == 0
+
+
+def test_leaving_out_the_strength_filter_changes_nothing() -> None:
+    # pyamg's default strength (symmetric, theta = 0) keeps every connection of these rows,
+    # so it is skipped (a third of the setup at 1.5e5 rows): same aggregates, same hierarchy.
+    matrix, _, _, _ = poisson(band=3)
+    solver = PressureSolver("amg")
+    solver._build(matrix)
+    np.random.seed(HIERARCHY_SEED)
+    filtered = pyamg.smoothed_aggregation_solver(
+        matrix.sorted_indices(), symmetry="symmetric", max_coarse=1000, presmoother=SMOOTHER,
+        postsmoother=SMOOTHER)
+    assert abs(filtered.levels[0].P - solver._hierarchy.levels[0].P).max() == 0.0
