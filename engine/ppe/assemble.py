@@ -114,32 +114,10 @@ def assemble(
         scale = float(np.median(unknown)) if len(unknown) else 1.0
         data[diag_pos[unset]] = scale
         rhs[unset] = scale * np.where(role[unset] == UNKNOWN, 0.0, p_fixed[unset])
+    # Copies of the pattern: eliminate_zeros works in place and the neighbour list that
+    # shares it is still needed by the step.
+    matrix = ThreadedCSR((data, nbr.copy(), indptr.copy()), shape=(n, n))
     # Dirichlet and wall rows and the wall columns hold about half the pattern as zeros;
     # dropping them made a matrix-vector product 5x faster (5.2 -> 1.0 ms at 3e4 rows).
-    return ThreadedCSR(_without_zeros(indptr, nbr, data), shape=(n, n)), rhs
-
-
-@nb.njit(cache=True, parallel=True)
-def _without_zeros(indptr, nbr, data):
-    """(data, indices, indptr) of the CSR matrix (data, nbr, indptr) without its stored zeros,
-    rows in the same order: scipy's eliminate_zeros, but on Numba's threads and into new arrays
-    (the neighbour list whose pattern the matrix has is still needed by the step)."""
-    n = indptr.size - 1
-    kept = np.zeros(n + 1, dtype=np.int64)
-    for i in nb.prange(n):
-        count = 0
-        for k in range(indptr[i], indptr[i + 1]):
-            if data[k] != 0.0:
-                count += 1
-        kept[i + 1] = count
-    out_ptr = np.cumsum(kept)
-    out_nbr = np.empty(out_ptr[n], dtype=nbr.dtype)
-    out_data = np.empty(out_ptr[n])
-    for i in nb.prange(n):
-        w = out_ptr[i]
-        for k in range(indptr[i], indptr[i + 1]):
-            if data[k] != 0.0:
-                out_nbr[w] = nbr[k]
-                out_data[w] = data[k]
-                w += 1
-    return out_data, out_nbr, out_ptr
+    matrix.eliminate_zeros()
+    return matrix, rhs

@@ -4,7 +4,7 @@ import numpy as np
 import pyamg
 import scipy.sparse as sp
 
-from engine.ppe.assemble import DIRICHLET, UNKNOWN, WALL, _system, assemble
+from engine.ppe.assemble import DIRICHLET, UNKNOWN, assemble
 from engine.ppe.solve import HIERARCHY_SEED, SETUP_ITERATIONS, SMOOTHER, PressureSolver
 from engine.ppe.threaded import ThreadedCSR
 
@@ -163,22 +163,3 @@ def test_leaving_out_the_strength_filter_changes_nothing() -> None:
         matrix.sorted_indices(), symmetry="symmetric", max_coarse=1000, presmoother=SMOOTHER,
         postsmoother=SMOOTHER)
     assert abs(filtered.levels[0].P - solver._hierarchy.levels[0].P).max() == 0.0
-
-
-def test_the_assembled_matrix_is_the_full_pattern_without_its_zeros() -> None:
-    pos, nb, vol, h, inner = setup(2, n=30)
-    role = np.where(inner, UNKNOWN, DIRICHLET).astype(np.int8)
-    role[::7] = WALL
-    args = (np.full(len(pos), 4.0), role, np.sum(pos**2, axis=1), np.zeros(2),
-            np.ones(len(pos)), vol, 0.01 * h * h)
-    matrix, _ = assemble(pos, nb.indptr, nb.nbr, nb.fij, *args)
-    data, _, diag_pos = _system(pos, nb.indptr, nb.nbr, nb.fij, role, args[0], *args[2:])
-    unset = data[diag_pos] == 0.0  # the wall rows, whose diagonal assemble() sets
-    assert unset.sum() == np.sum(role == WALL)
-    data[diag_pos[unset]] = matrix.diagonal()[unset]
-    full = sp.csr_matrix((data, nb.nbr, nb.indptr), shape=matrix.shape)
-    full.eliminate_zeros()
-    assert 0 < matrix.nnz < len(nb.nbr)
-    assert np.array_equal(matrix.indptr, full.indptr)
-    assert np.array_equal(matrix.indices, full.indices)
-    assert np.array_equal(matrix.data, full.data)
