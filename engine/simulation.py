@@ -28,6 +28,7 @@ from engine.particles import FLUID, ParticleSet, tank_faces
 from engine.ppe.assemble import DIRICHLET, UNKNOWN, WALL, assemble
 from engine.ppe.solve import PressureSolver
 from engine.scene import Scene
+from engine.threads import threads_for, using_threads
 from engine.timestep import choose_dt
 
 # Leaving speed, in units of sqrt(g h), above which a wall stops pulling fluid back
@@ -164,6 +165,11 @@ class Simulation:
         for effect in self.effects:
             effect.attach(self)
         self.rebuild()
+        # Until the first search has counted them: the active particles times the lattice
+        # sites within a support.
+        reach = sc.support / sc.dx
+        self._pairs = int(self.n_active * (np.pi * reach**2 if self.dim == 2
+                                           else 4.0 / 3.0 * np.pi * reach**3))
 
     @property
     def diagnostic_names(self) -> tuple[str, ...]:
@@ -201,7 +207,12 @@ class Simulation:
     # ---- one step --------------------------------------------------------------------------
     def step(self, dt_cap: float = np.inf) -> StepRecord:
         """One step; dt_cap is the time left to the next output (a frame, the end): the step
-        is shortened so that equal steps land on it (see _toward)."""
+        is shortened so that equal steps land on it (see _toward). It runs on one thread or
+        all of Numba's, by the size of the last step's neighbour list (engine.threads)."""
+        with using_threads(threads_for(self._pairs)):
+            return self._step(dt_cap)
+
+    def _step(self, dt_cap: float) -> StepRecord:
         st, sc = self.state, self.scene
         phases: dict[str, float] = defaultdict(float)
         tic = time.perf_counter()
@@ -215,6 +226,7 @@ class Simulation:
             pos = st.position[:n]
             is_fluid = st.kind[:n] == FLUID
         nbrs = find_neighbours(pos, self.grid, self.h, self.mass, ~is_fluid)
+        self._pairs = nbrs.pairs
         rho = nbrs.rho
         tic = _lap(phases, "neighbours", tic)
 

@@ -39,7 +39,7 @@ def tiny_scene(**changes: object) -> dict:
 
 def still_water(**changes: object) -> dict:
     """A tank of water at rest, for tests that need a job to run a while: with some viscosity
-    it stays stable (3 simulated s: ~960 steps, about 1 s of wall time here)."""
+    it stays stable (3 simulated s: ~960 steps, about 2 s of wall time here)."""
     scene = tiny_scene(fluid={"boxes": [{"min": [0, 0], "max": [0.1, 0.05]}]},
                        effects={"viscosity": {"nu": 1e-3}},
                        outputs={"frames": [], "images": False})

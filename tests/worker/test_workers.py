@@ -178,7 +178,9 @@ def test_sigterm_puts_the_job_back_without_using_an_attempt(tmp_path: Path) -> N
         assert job["state"] == "queued" and job["attempt"] == 0, job
         assert job["error"] == "worker shut down"
         second = Worker(env, tmp_path / "second.log")
-        wait_for(lambda: store.get_job(jid)["state"] == SUCCEEDED, timeout=60, period=0.2,
+        # A ceiling, as for the retried jobs above: 3,200 steps and a checkpoint every 20 after
+        # a cold worker start took over 60 s while the shared machine ran 3-4x slow.
+        wait_for(lambda: store.get_job(jid)["state"] == SUCCEEDED, timeout=120, period=0.2,
                  what="the job to finish on the other worker")
         assert store.get_job(jid)["attempt"] == 1  # max_attempts=1 was enough
     finally:
