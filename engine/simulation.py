@@ -207,8 +207,9 @@ class Simulation:
     # ---- one step --------------------------------------------------------------------------
     def step(self, dt_cap: float = np.inf) -> StepRecord:
         """One step; dt_cap is the time left to the next output (a frame, the end): the step
-        is shortened so that equal steps land on it (see _toward). It runs on one thread or
-        all of Numba's, by the size of the last step's neighbour list (engine.threads)."""
+        is shortened so that equal steps land on it (see _toward). It runs on one thread or as
+        many as the caller set for Numba, by the size of the last step's neighbour list
+        (engine.threads)."""
         with using_threads(threads_for(self._pairs)):
             return self._step(dt_cap)
 

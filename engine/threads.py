@@ -25,8 +25,9 @@ THREADED_FROM_PAIRS = 400_000
 
 
 def threads_for(pairs: int) -> int:
-    """Threads for a step with this many neighbour pairs: all Numba may use, or one."""
-    return numba.config.NUMBA_NUM_THREADS if pairs >= THREADED_FROM_PAIRS else 1
+    """Threads for a step with this many neighbour pairs: as many as the caller has set for
+    Numba (all of NUMBA_NUM_THREADS unless it chose fewer), or one."""
+    return numba.get_num_threads() if pairs >= THREADED_FROM_PAIRS else 1
 
 
 @contextmanager

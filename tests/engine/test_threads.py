@@ -8,9 +8,11 @@ from engine.threads import THREADED_FROM_PAIRS, threads_for, using_threads
 from engine.validation import cases
 
 
-def test_small_steps_take_one_thread_and_large_ones_all() -> None:
+def test_small_steps_take_one_thread_and_large_ones_all_the_caller_allows() -> None:
     assert threads_for(THREADED_FROM_PAIRS - 1) == 1
     assert threads_for(THREADED_FROM_PAIRS) == numba.config.NUMBA_NUM_THREADS
+    with using_threads(1):  # a caller that chose one thread keeps it
+        assert threads_for(10 * THREADED_FROM_PAIRS) == 1
 
 
 def test_the_callers_thread_count_is_restored() -> None:
