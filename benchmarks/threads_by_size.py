@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
 import sys
 import time
@@ -40,6 +41,7 @@ def main(argv: list[str] | None = None) -> int:
     scenes = [(f"2-D dam break a/dx {a}", lambda a=a: _dam(a)) for a in (10, 20, 40, 80)]
     scenes += [(f"3-D still block {n}", lambda n=n: _make_sim(block_scene(n))[0])
                for n in (500, 2000, 5000)]
+    load_start = os.getloadavg()
     rows = []
     for name, make in scenes:
         sim = make()
@@ -60,8 +62,11 @@ def main(argv: list[str] | None = None) -> int:
               f"1 thread {one * 1e3:7.2f} ms  2 threads {two * 1e3:7.2f} ms  2/1 {two / one:.2f}",
               flush=True)
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.out).write_text(json.dumps({"threaded_from_pairs": THREADED_FROM_PAIRS,
-                                          "rows": rows}, indent=1))
+    # The 2/1 ratio depends on what else the machine runs (docs/performance.md): keep the load.
+    Path(args.out).write_text(json.dumps({
+        "threaded_from_pairs": THREADED_FROM_PAIRS, "started": time.strftime("%Y-%m-%d %H:%M"),
+        "load_average_start": load_start, "load_average_end": os.getloadavg(), "rows": rows},
+        indent=1))
     print(f"wrote {args.out}")
     return 0
 
