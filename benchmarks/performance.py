@@ -92,6 +92,9 @@ def child(spec: dict) -> dict:
     import engine  # noqa: F401 - sets OMP_WAIT_POLICY and the cache dir before Numba loads
 
     import_s = time.perf_counter() - t0
+    from engine.allocator import keep_freed_memory
+
+    keep_freed_memory()  # as engine.run does
     import numba
     tiny, _ = _make_sim(TINY)
     tic = time.perf_counter()

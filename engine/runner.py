@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from engine import __version__
+from engine.allocator import keep_freed_memory
 from engine.alpha import calibrate_alpha
 from engine.checkpoint import FrameStore, load_checkpoint, save_checkpoint
 from engine.errors import Cancelled
@@ -71,6 +72,7 @@ def run(
     Raises SceneError for a scene that cannot be built, SimulationError when the watchdog gives
     up, Cancelled when should_stop() turns true."""
     scene = _as_scene(scene)
+    keep_freed_memory()
     out = Path(out_dir) if out_dir is not None else Path(tempfile.mkdtemp(prefix="runup-"))
     out.mkdir(parents=True, exist_ok=True)
     ckpt = Path(checkpoint_path) if checkpoint_path is not None else None
