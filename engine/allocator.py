@@ -7,8 +7,9 @@ Numba's threads, which contend for the kernel's lock on the process's memory map
 process on the 1e5 still block (docs/performance.md): the neighbour list's fill 161 ms
 instead of 224 ms, and the same fill into buffers kept from the step before 123 ms.
 Without mmap (M_MMAP_MAX = 0) large blocks come from the heap, and a trim threshold of 2 GB
-keeps what is freed there for the next step. The peak memory is unchanged (what a step
-frees the next one takes again); the process keeps its high-water mark until it exits, so
+keeps what is freed there for the next step. The peak memory hardly changes (what a step
+frees the next one takes again: +1 % in the 1e5 dam break, resident memory flat over its
+837 steps); the process keeps its high-water mark until it exits, so
 this is for processes that run a simulation (engine.run, the benchmarks), not the service.
 A no-op where the C library has no mallopt (not glibc).
 """
