@@ -31,8 +31,9 @@ import scipy.sparse.linalg as spla
 
 AUTO_AMG_THRESHOLD = 5_000
 # The setup of a hierarchy in CG iterations of its solve: 42 on a 3-D dam-break system of
-# 4.9e4 rows (0.82 s against 19.6 ms an iteration; not measured at other sizes). Rounded
-# down: rebuilds a little too often rather than too rarely.
+# 4.9e4 rows (0.82 s against 19.6 ms an iteration). Re-measured since the setup was halved
+# (strength=None): 28-59 over 2-D and 3-D dam-break systems of 1e4-1.5e5 rows, median 36
+# (benchmarks/ppe_solvers.py, two runs, docs/performance.md). Kept at 40, inside that spread.
 SETUP_ITERATIONS = 40
 SMOOTHER = ("chebyshev", {"degree": 1})
 HIERARCHY_SEED = 0
