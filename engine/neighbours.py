@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
+from engine.indices import unsigned
 from engine.kernel import kernel, kernel_f
 
 
@@ -108,8 +109,9 @@ def offset_cell(center, off, shape, rings):
 def x_run(cell, row, shape, cell_start):
     """Range in cell order of the row-th run of (up to) 3 x-adjacent cells around `cell`: the
     3^d block is 3^(d-1) such runs, each contiguous because x is the fastest axis, so a run is
-    one loop instead of three. Rows go y fastest, the order of the full block; (0, 0) where the
-    run is outside the grid."""
+    one loop instead of three. Rows go y fastest, the order of the full block; an empty range
+    where the run is outside the grid. The range has cell_start's type: unsigned in the search
+    (engine.indices)."""
     sx = shape[0]
     cx = cell % sx
     rest = cell // sx
@@ -120,7 +122,7 @@ def x_run(cell, row, shape, cell_start):
         rest //= shape[a]
         row //= 3
         if c < 0 or c >= shape[a]:
-            return 0, 0
+            return cell_start[0], cell_start[0]  # empty: cell_start[0] is 0, of the same type
         lin += c * stride
         stride *= shape[a]
     return cell_start[lin + max(cx - 1, 0)], cell_start[lin + min(cx + 1, sx - 1) + 1]
@@ -198,8 +200,8 @@ def _fill(pos, xyz, cells, cell_start, order, shape, radius2, indptr, h, mass, i
 
 @dataclass
 class Neighbours:
-    indptr: np.ndarray  # (n + 1,) int64
-    nbr: np.ndarray  # (nnz,) int32, self included
+    indptr: np.ndarray  # (n + 1,) uint64 (unsigned for the kernels: engine.indices)
+    nbr: np.ndarray  # (nnz,) uint32, self included
     fij: np.ndarray  # (nnz,) (1/r) dW/dr
     rho: np.ndarray  # (n,) summation density, sum_j m W_ij (for a wall: over fluid j)
     rho_wall: np.ndarray  # (n,) the part of rho from wall particles
@@ -220,6 +222,7 @@ def find_neighbours(
     assert grid.size >= 3.0 * h * (1 - 1e-12), "cells must be at least the kernel support"
     cells = cell_index(pos, grid.origin, grid.size, grid.shape)
     cell_start, order = bin_particles(cells, grid.n_cells)
+    cell_start = unsigned(cell_start)  # the candidate loops run over its ranges
     xyz = _coords(pos, order)
     wall_sorted = is_wall[order]
     counts = _count(pos, xyz, cells, cell_start, order, grid.shape, radius2, is_wall, wall_sorted)
@@ -227,4 +230,5 @@ def find_neighbours(
     np.cumsum(counts, out=indptr[1:])
     nbr, fij, rho, rho_wall = _fill(pos, xyz, cells, cell_start, order, grid.shape, radius2,
                                     indptr, h, mass, is_wall, wall_sorted)
-    return Neighbours(indptr=indptr, nbr=nbr, fij=fij, rho=rho, rho_wall=rho_wall, cells=cells)
+    return Neighbours(indptr=unsigned(indptr), nbr=unsigned(nbr), fij=fij, rho=rho,
+                      rho_wall=rho_wall, cells=cells)

@@ -43,7 +43,7 @@ def _system(pos, indptr, nbr, fij, role, source, p_fixed, rho_g, wet, volume, et
     rhs = np.zeros(n)
     diag_pos = np.empty(n, dtype=np.int64)
     for i in nb.prange(n):
-        diag_k = -1
+        diag_k = indptr[i]  # found below: every row lists itself (unsigned, engine.indices)
         diag = 0.0
         extra = 0.0
         moment = np.zeros(dim)
@@ -116,7 +116,7 @@ def assemble(
         rhs[unset] = scale * np.where(role[unset] == UNKNOWN, 0.0, p_fixed[unset])
     # Copies of the pattern: eliminate_zeros works in place and the neighbour list that
     # shares it is still needed by the step.
-    matrix = ThreadedCSR((data, nbr.copy(), indptr.copy()), shape=(n, n))
+    matrix = ThreadedCSR((data, nbr.astype(np.int32), indptr.astype(np.int64)), shape=(n, n))
     # Dirichlet and wall rows and the wall columns hold about half the pattern as zeros;
     # dropping them made a matrix-vector product 5x faster (5.2 -> 1.0 ms at 3e4 rows).
     matrix.eliminate_zeros()

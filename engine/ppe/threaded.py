@@ -13,6 +13,8 @@ import numba as nb
 import numpy as np
 import scipy.sparse as sp
 
+from engine.indices import unsigned
+
 
 @nb.njit(cache=True, parallel=True)
 def _matvec(indptr, indices, data, x):
@@ -31,11 +33,6 @@ class ThreadedCSR(sp.csr_matrix):
 
     def _matmul_vector(self, other: np.ndarray) -> np.ndarray:
         x = np.ascontiguousarray(other, dtype=np.float64)
-        # Unsigned views: with signed indices Numba checks every x[j] for a negative j (Python's
-        # wrap-around), which made the product 2x slower than scipy's (3.5 vs 1.7 ms at 2.3e6
-        # entries); unsigned, it is scipy's speed on one thread.
-        return _matvec(_unsigned(self.indptr), _unsigned(self.indices), self.data, x)
-
-
-def _unsigned(index: np.ndarray) -> np.ndarray:
-    return index.view(np.dtype(f"u{index.dtype.itemsize}"))
+        # Unsigned views (engine.indices): with signed ones the product was 2x slower than
+        # scipy's (3.5 vs 1.7 ms at 2.3e6 entries); unsigned, it is scipy's speed on one thread.
+        return _matvec(unsigned(self.indptr), unsigned(self.indices), self.data, x)
