@@ -4,7 +4,8 @@ Numba checks every `a[k]` whose index k is a signed integer for Python's negativ
 wrap-around: a compare and a branch in the innermost loops. With an unsigned k it does not.
 The pair loops index by neighbour-list entries (`Neighbours.indptr`, `.nbr`) and by cell
 ranges, so those arrays reach the kernels as unsigned views of the same memory: the same
-values, the same results bit for bit, and the pair loops 0.5-0.8x the time
+values, the same results bit for bit, and a 1e5 dam-break step 0.80-0.90x the time early in
+the collapse, 0.95x in the developed flow, where the untouched PPE solve is half of it
 (docs/performance.md, "Unsigned indices"). A kernel must not mix such an index with a signed
 integer in arithmetic or in one variable: Numba types uint64 with int64 as float64, which is
 no index at all.
