@@ -34,7 +34,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--skip", type=int, default=0, help="steps run before the comparison")
     ap.add_argument("--out", default=str(ROOT / "runs" / "index_types.json"))
     args = ap.parse_args(argv)
-    from performance import _make_sim, block_scene, dam_scene
+    from performance import block_scene, dam_scene, make_sim
 
     import engine  # noqa: F401 - OMP_WAIT_POLICY and the cache dir before Numba loads
     import engine.neighbours as neighbours
@@ -43,7 +43,7 @@ def main(argv: list[str] | None = None) -> int:
     keep_freed_memory()  # as engine.run does
     unsigned = neighbours.unsigned
     kinds = {"signed": lambda index: index, "unsigned": unsigned}
-    sim, _ = _make_sim(dam_scene() if args.case == "dam" else block_scene(1e5))
+    sim, _ = make_sim(dam_scene() if args.case == "dam" else block_scene(1e5))
     order = ["signed", "unsigned"]
     for k in range(4):  # both signatures compiled or loaded; the cold start's two solves
         neighbours.unsigned = kinds[order[k % 2]]

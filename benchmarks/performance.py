@@ -33,6 +33,11 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # the engine is imported in the child, after engine sets its environment
+    from engine.particles import ParticleSet
+    from engine.simulation import Simulation
 
 ROOT = Path(__file__).resolve().parents[1]
 PHASES = ("neighbours", "sums", "viscosity", "ppe_assembly", "ppe_solve", "shifting", "update")
@@ -77,7 +82,8 @@ def _maxrss_bytes() -> int:
     return rss if sys.platform == "darwin" else rss * 1024  # Linux reports KiB
 
 
-def _make_sim(scene_dict: dict):  # noqa: ANN202
+def make_sim(scene_dict: dict) -> tuple[Simulation, ParticleSet]:
+    """A simulation of the scene from rest, alpha 0 (the benchmarks' cases), and its particles."""
     from engine.particles import build_particles
     from engine.scene import load_scene
     from engine.simulation import Simulation, State
@@ -96,7 +102,7 @@ def child(spec: dict) -> dict:
 
     keep_freed_memory()  # as engine.run does
     import numba
-    tiny, _ = _make_sim(TINY)
+    tiny, _ = make_sim(TINY)
     tic = time.perf_counter()
     tiny.step()
     first_step_s = time.perf_counter() - tic
@@ -112,7 +118,7 @@ def child(spec: dict) -> dict:
     rss0 = _maxrss_bytes()
 
     tic = time.perf_counter()
-    sim, particles = _make_sim(spec["scene"])
+    sim, particles = make_sim(spec["scene"])
     out["build_s"] = time.perf_counter() - tic
     n_total = len(particles.kind)
     out.update(n_particles=n_total, n_fluid=particles.n_fluid)

@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.append(str(ROOT))  # after PYTHONPATH, so another checkout can be measured
 
 import engine  # noqa: E402, F401 - sets the threading environment before Numba loads
-from benchmarks.performance import _make_sim, block_scene  # noqa: E402
+from benchmarks.performance import block_scene, make_sim  # noqa: E402
 from engine.particles import build_particles  # noqa: E402
 from engine.simulation import Simulation, State  # noqa: E402
 from engine.threads import THREADED_FROM_PAIRS, using_threads  # noqa: E402
@@ -39,7 +39,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", default=str(ROOT / "runs" / "threads_by_size.json"))
     args = ap.parse_args(argv)
     scenes = [(f"2-D dam break a/dx {a}", lambda a=a: _dam(a)) for a in (10, 20, 40, 80)]
-    scenes += [(f"3-D still block {n}", lambda n=n: _make_sim(block_scene(n))[0])
+    scenes += [(f"3-D still block {n}", lambda n=n: make_sim(block_scene(n))[0])
                for n in (500, 2000, 5000)]
     load_start = os.getloadavg()
     rows = []
