@@ -35,7 +35,8 @@ def test_the_search_hands_out_unsigned_indices() -> None:
 def test_signed_indices_give_the_same_steps_bit_for_bit(monkeypatch: pytest.MonkeyPatch) -> None:
     unsigned = _column_after(20).state
     monkeypatch.setattr(engine.neighbours, "unsigned", lambda index: index)
-    assert (_two_particles().indptr.dtype, _two_particles().nbr.dtype) == (np.int64, np.int32)
+    patched = _two_particles()
+    assert (patched.indptr.dtype, patched.nbr.dtype) == (np.int64, np.int32)
     signed = _column_after(20).state
     assert signed.time == unsigned.time
     for name in ("position", "velocity", "pressure"):
