@@ -13,7 +13,9 @@ On the last captured system, with the engine's own PressureSolver code paths, to
 - "cg": Jacobi-preconditioned CG, warm start;
 - "amg setup": the smoothed-aggregation hierarchy (PressureSolver._build);
 - "amg reused": CG with a V-cycle of the hierarchy built on the previous step's matrix
-  (what a step costs while the hierarchy is kept);
+  (what a step costs while the hierarchy is kept), and in turn with it the same V-cycle as
+  pyamg's `aspreconditioner` applies it ("pyamg s": two residual norms more, see
+  engine/ppe/v_cycle.py);
 - "amg fresh": setup + solve on the same matrix (what a step costs after a rebuild).
 Medians of --reps repetitions (setup: fewer above 5e4 rows). maxiter is raised to 5000 here
 so that the iteration counts are the true ones (the engine caps at its scene's maxiter).
@@ -121,8 +123,22 @@ def _timed(fn, reps: int):  # noqa: ANN001, ANN202
     return statistics.median(times), out
 
 
+def _timed_pair(fn_a, fn_b, reps: int):  # noqa: ANN001, ANN202
+    """Medians of fn_a and fn_b run in turn, so that the machine's swings fall on both."""
+    times_a, times_b, out_a = [], [], None
+    for _ in range(reps):
+        tic = time.perf_counter()
+        out_a = fn_a()
+        times_a.append(time.perf_counter() - tic)
+        tic = time.perf_counter()
+        fn_b()
+        times_b.append(time.perf_counter() - tic)
+    return statistics.median(times_a), statistics.median(times_b), out_a
+
+
 def measure(cap: dict, reps: int) -> dict:
     from engine.ppe.solve import PressureSolver
+    from engine.ppe.v_cycle import VCycle
 
     (a_prev, _, _, _), (a, b, x0, fixed) = cap["systems"][-2], cap["systems"][-1]
     n = a.shape[0]
@@ -140,12 +156,16 @@ def measure(cap: dict, reps: int) -> dict:
     amg = PressureSolver("amg", RTOL, MAXITER)
     setup_reps = reps if n < 50_000 else 1
     t_setup, _ = _timed(lambda: amg._build(a_prev), setup_reps)
-    reused_m = amg._hierarchy.aspreconditioner(cycle="V")
+    reused_m = VCycle(amg._hierarchy)
+    # pyamg's own application of the same cycle (two residual norms more), for the ratio
+    pyamg_m = amg._hierarchy.aspreconditioner(cycle="V")
     levels = len(amg._hierarchy.levels)
     complexity = float(amg._hierarchy.operator_complexity())
-    t_reused, (x_r, it_r, _) = _timed(lambda: amg._cg(a, b, x0, reused_m, MAXITER, atol), reps)
+    t_reused, t_reused_pyamg, (x_r, it_r, _) = _timed_pair(
+        lambda: amg._cg(a, b, x0, reused_m, MAXITER, atol),
+        lambda: amg._cg(a, b, x0, pyamg_m, MAXITER, atol), reps)
     amg._build(a)
-    fresh_m = amg._hierarchy.aspreconditioner(cycle="V")
+    fresh_m = VCycle(amg._hierarchy)
     t_fresh_solve, (x_f, it_f, _) = _timed(lambda: amg._cg(a, b, x0, fresh_m, MAXITER, atol),
                                            reps)
     matvec_t, _ = _timed(lambda: a @ b, 5)
@@ -154,7 +174,7 @@ def measure(cap: dict, reps: int) -> dict:
         "cg_s": t_cg, "cg_iterations": st_cg.iterations, "cg_residual": resid(x_cg),
         "amg_setup_s": t_setup, "amg_levels": levels, "amg_operator_complexity": complexity,
         "amg_reused_solve_s": t_reused, "amg_reused_iterations": it_r,
-        "amg_reused_residual": resid(x_r),
+        "amg_reused_residual": resid(x_r), "amg_reused_pyamg_apply_s": t_reused_pyamg,
         "amg_fresh_solve_s": t_fresh_solve, "amg_fresh_iterations": it_f,
         "amg_fresh_residual": resid(x_f),
         "amg_fresh_total_s": t_setup + t_fresh_solve,
@@ -204,7 +224,8 @@ def main(argv: list[str] | None = None) -> int:
     only = set(args.only.split(",")) if args.only else None
     rows = []
     head = (f"{'case':<9} {'fluid':>7} {'rows':>7} {'nnz/r':>5} {'cg s':>7} {'it':>5} "
-            f"{'setup s':>8} {'reuse s':>8} {'it':>4} {'fresh s':>8} {'it':>4} {'K':>5} "
+            f"{'setup s':>8} {'reuse s':>8} {'it':>4} {'pyamg s':>8} {'fresh s':>8} {'it':>4} "
+            f"{'K':>5} "
             f"{'amort s':>8} {'winner':>6}")
     print(head, flush=True)
     for kind, dim, sizes, steps in cases:
@@ -238,7 +259,8 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{name:<9} {m['n_fluid']:>7d} {m['rows']:>7d} {m['nnz_per_row']:>5.0f} "
                   f"{m['cg_s']:>7.3f} {m['cg_iterations']:>5d} {m['amg_setup_s']:>8.3f} "
                   f"{m['amg_reused_solve_s']:>8.3f} {m['amg_reused_iterations']:>4d} "
-                  f"{m['amg_fresh_total_s']:>8.3f} {m['amg_fresh_iterations']:>4d} "
+                  f"{m['amg_reused_pyamg_apply_s']:>8.3f} {m['amg_fresh_total_s']:>8.3f} "
+                  f"{m['amg_fresh_iterations']:>4d} "
                   f"{k_steps:>5.1f} {m['amg_amortised_s']:>8.3f} {m['winner']:>6}", flush=True)
     cross = crossover(rows)
     print("\ncrossover (smallest rows from which AMG wins at every larger size; None = never):")

@@ -1,16 +1,17 @@
 """Solvers for the PPE system A p = b (A symmetric positive definite).
 
 - "amg": conjugate gradients preconditioned by a pyamg smoothed-aggregation V-cycle (Chebyshev
-  smoothing, see `_build`). The hierarchy is expensive to build, so it is kept across steps
-  while it pays: it is rebuilt on `invalidate` (a checkpoint, a watchdog rollback), before a
-  solve once the last solve cost more iterations than the hierarchy's mean cost per solve so
-  far (its setup counted as `SETUP_ITERATIONS`), and within a solve that has not converged
-  after the iterations a fresh hierarchy would have needed plus its setup (the matrix has
-  drifted from the one it was built on). Counted in iterations, not seconds, so that a run's
-  results do not depend on the machine's load. When the rows are re-ordered or some come and
-  go (the particles re-ordered by cell, the active set changed, an inflow column), the caller
-  passes each row's particle identity (`labels`) and the kept hierarchy is applied through
-  that renumbering (`_Relabelled`); rows it has never seen get the Jacobi step.
+  smoothing, see `_build`; applied by `engine.ppe.v_cycle`, without pyamg's residual norms).
+  The hierarchy is expensive to build, so it is kept across steps while it pays: it is rebuilt
+  on `invalidate` (a checkpoint, a watchdog rollback), before a solve once the last solve cost
+  more iterations than the hierarchy's mean cost per solve so far (its setup counted as
+  `SETUP_ITERATIONS`), and within a solve that has not converged after the iterations a fresh
+  hierarchy would have needed plus its setup (the matrix has drifted from the one it was built
+  on). Counted in iterations, not seconds, so that a run's results do not depend on the
+  machine's load. When the rows are re-ordered or some come and go (the particles re-ordered by
+  cell, the active set changed, an inflow column), the caller passes each row's particle
+  identity (`labels`) and the kept hierarchy is applied through that renumbering
+  (`_Relabelled`); rows it has never seen get the Jacobi step.
 - "cg": conjugate gradients with a Jacobi (diagonal) preconditioner: no setup cost, more
   iterations; wins on small systems.
 - "auto": "cg" below `AUTO_AMG_THRESHOLD` unknowns, else "amg" (chosen by measurement, see
@@ -28,6 +29,8 @@ import numpy as np
 import pyamg
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+
+from engine.ppe.v_cycle import VCycle
 
 AUTO_AMG_THRESHOLD = 5_000
 # The setup of a hierarchy in CG iterations of its solve: 42 on a 3-D dam-break system of
@@ -117,7 +120,7 @@ class PressureSolver:
         return x, iterations, False
 
     def _kept(self, matrix: sp.csr_matrix, labels: np.ndarray | None) -> spla.LinearOperator:
-        v_cycle = self._hierarchy.aspreconditioner(cycle="V")
+        v_cycle = VCycle(self._hierarchy)
         if labels is None or np.array_equal(labels, self._labels):
             return v_cycle
         return _Relabelled(v_cycle, self._labels, self._by_label, labels, matrix.diagonal())
@@ -127,8 +130,8 @@ class PressureSolver:
         self._labels = None if labels is None else labels.copy()
         self._by_label = None if labels is None else np.argsort(labels, kind="stable")
         self._build(matrix)
-        x, iterations, _ = self._cg(matrix, rhs, x0, self._hierarchy.aspreconditioner(
-            cycle="V"), self.maxiter, atol)
+        x, iterations, _ = self._cg(matrix, rhs, x0, VCycle(self._hierarchy), self.maxiter,
+                                    atol)
         self._baseline_iterations = self._last = iterations
         self._cost = SETUP_ITERATIONS + iterations
         self._solves = 1

@@ -1,10 +1,10 @@
 """A CSR matrix whose products with vectors run on Numba's threads.
 
 scipy's sparse matrix-vector product is single-threaded, and in the PPE it is most of the
-solve: conjugate gradients' own product and, per iteration, four in the AMG V-cycle (Chebyshev
-smoothing and residuals), 80 % of the solve time measured on a 3-D dam break
-(docs/performance.md). Each row is summed in the order scipy sums it, so a product is the same
-bit for bit whatever the number of threads.
+solve: conjugate gradients' own product and, per iteration, two in the AMG V-cycle (its
+residuals; four as pyamg applied it, engine/ppe/v_cycle.py), 80 % of the solve time measured on
+a 3-D dam break (docs/performance.md). Each row is summed in the order scipy sums it, so a
+product is the same bit for bit whatever the number of threads.
 """
 
 from __future__ import annotations

@@ -7,6 +7,7 @@ import scipy.sparse as sp
 from engine.ppe.assemble import DIRICHLET, UNKNOWN, assemble
 from engine.ppe.solve import HIERARCHY_SEED, SETUP_ITERATIONS, SMOOTHER, PressureSolver
 from engine.ppe.threaded import ThreadedCSR
+from engine.ppe.v_cycle import VCycle
 
 from .test_operators import setup
 
@@ -54,7 +55,7 @@ def test_a_hierarchy_stays_good_when_the_surface_moves_a_layer() -> None:
     fresh = PressureSolver("amg", rtol=1e-8)
     atol = 1e-8 * np.linalg.norm(rhs[~fixed])
     _, kept_iterations, ok = kept._cg(after, rhs, np.zeros(len(rhs)),
-                                      kept._hierarchy.aspreconditioner(cycle="V"), 500, atol)
+                                      VCycle(kept._hierarchy), 500, atol)
     _, stats = fresh.solve(after, rhs, np.zeros(len(rhs)), fixed=fixed)
     assert ok and stats.setup
     assert kept_iterations <= 2 * stats.iterations
@@ -163,3 +164,43 @@ def test_leaving_out_the_strength_filter_changes_nothing() -> None:
         matrix.sorted_indices(), symmetry="symmetric", max_coarse=1000, presmoother=SMOOTHER,
         postsmoother=SMOOTHER)
     assert abs(filtered.levels[0].P - solver._hierarchy.levels[0].P).max() == 0.0
+
+
+class _CountingCSR(sp.csr_matrix):
+    products = 0
+
+    def _matmul_vector(self, other: np.ndarray) -> np.ndarray:
+        _CountingCSR.products += 1
+        return super()._matmul_vector(other)
+
+
+def test_the_v_cycle_is_pyamgs_to_the_last_bit_with_two_fine_products() -> None:
+    matrix, rhs, _, _ = poisson(band=3)
+    np.random.seed(HIERARCHY_SEED)
+    # max_coarse 10: three levels here, so the cycle recurses before its coarsest level.
+    hierarchy = pyamg.smoothed_aggregation_solver(
+        matrix.sorted_indices(), symmetry="symmetric", strength=None, max_coarse=10,
+        presmoother=SMOOTHER, postsmoother=SMOOTHER)
+    assert len(hierarchy.levels) >= 3
+    b = rhs + np.random.default_rng(3).normal(size=rhs.size)
+    ours = VCycle(hierarchy).matvec(b)
+    assert np.array_equal(ours, hierarchy.aspreconditioner(cycle="V").matvec(b))
+    assert np.abs(ours).max() > 0
+    # The residual before restriction and the post-smoother's: pyamg's own application adds
+    # two residual norms with the finest matrix, which one cycle never uses.
+    hierarchy.levels[0].A = _CountingCSR(hierarchy.levels[0].A)
+    _CountingCSR.products = 0
+    VCycle(hierarchy).matvec(b)
+    assert _CountingCSR.products == 2
+    _CountingCSR.products = 0
+    hierarchy.aspreconditioner(cycle="V").matvec(b)
+    assert _CountingCSR.products == 4
+
+
+def test_a_system_within_the_coarsest_level_is_solved_directly() -> None:
+    matrix, rhs, _, _ = poisson(band=3, n=30)  # 900 rows, under max_coarse: one level
+    solver = PressureSolver("amg")
+    solver._build(matrix)
+    assert len(solver._hierarchy.levels) == 1
+    b = rhs + 1.0
+    np.testing.assert_allclose(matrix @ VCycle(solver._hierarchy).matvec(b), b, rtol=1e-9)
