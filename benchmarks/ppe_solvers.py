@@ -127,12 +127,9 @@ def _timed_pair(fn_a, fn_b, reps: int):  # noqa: ANN001, ANN202
     """Medians of fn_a and fn_b run in turn, so that the machine's swings fall on both."""
     times_a, times_b, out_a = [], [], None
     for _ in range(reps):
-        tic = time.perf_counter()
-        out_a = fn_a()
-        times_a.append(time.perf_counter() - tic)
-        tic = time.perf_counter()
-        fn_b()
-        times_b.append(time.perf_counter() - tic)
+        t_a, out_a = _timed(fn_a, 1)
+        times_a.append(t_a)
+        times_b.append(_timed(fn_b, 1)[0])
     return statistics.median(times_a), statistics.median(times_b), out_a
 
 
