@@ -39,6 +39,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from engine.effects import Effect, StepContext
+from engine.effects.inflow_radiation import Characteristics
 from engine.errors import SceneError
 from engine.particles import BUFFER, FLUID
 
@@ -128,7 +129,8 @@ class _Record:
     def __init__(self, scene: Scene, depth: float) -> None:
         spec = scene.effects.inflow
         g = math.sqrt(sum(c * c for c in scene.gravity_vector))
-        self.kind = "constant"
+        self.surface_only = False  # only eta given: the buffer's velocity comes from the water
+        self.end = math.inf
         if spec.height is not None:
             self._eta = lambda t: np.full_like(np.asarray(t, float), spec.height)
             self._u = lambda t: np.full_like(np.asarray(t, float), spec.velocity)
@@ -147,6 +149,8 @@ class _Record:
                 self._u = lambda t: np.interp(t, tt, uu)
             else:
                 self._u = lambda t: _long_wave_velocity(self._eta(t), depth, g)
+                self.surface_only = True
+                self.end = float(tt[-1])
         horizon = scene.duration * 1.05 + 1.0
         self.t = np.linspace(0.0, horizon, int(horizon * _S_RATE) + 2)
         u = self._u(self.t)
@@ -225,6 +229,14 @@ class Inflow(Effect):
         self.n_initial = len(particles.position) if particles is not None else None
         depth_max = float(np.max(self.base - self.bed)) + self.record.eta_max
         self.forcing_speed = self.record.u_max + math.sqrt(2.0 * g * max(depth_max, 0.0))
+        self.characteristics = None
+        if self.record.surface_only:
+            n_wet = int(wet.sum()) or len(self.bed)
+            width = n_wet * scene.dx if self.dim == 3 else 1.0
+            self.characteristics = Characteristics(
+                depth, g, self.record.end, self.record.eta(self.record.end),
+                offset=self.length, strip=2.0 * self.length, width=width, dx=scene.dx,
+                dim=self.dim)
 
     # ---- the buffer at time t ----------------------------------------------------------------
     def _first_column(self, s: float) -> int:
@@ -236,9 +248,9 @@ class Inflow(Effect):
         last = math.floor((s + self.length) / self.dx - 0.5 + 1e-9)  # xi_c >= -L
         return np.arange(self._first_column(s), last + 1)
 
-    def _particles(self, columns: np.ndarray, s: float, t: float) -> np.ndarray:
-        """Lattice particles of the given columns, from the bed to the surface at time t."""
-        surface = self.base + self.record.eta(t)
+    def _particles(self, columns: np.ndarray, s: float, eta: float) -> np.ndarray:
+        """Lattice particles of the given columns, from the bed to the surface eta."""
+        surface = self.base + eta
         pts = []
         for j in range(len(self.bed)):
             levels = self.levels[(self.levels > self.bed[j]) & (self.levels < surface[j])]
@@ -254,13 +266,13 @@ class Inflow(Effect):
             pts.append(p)
         return np.concatenate(pts) if pts else np.zeros((0, self.dim))
 
-    def _velocity(self, count: int, t: float) -> np.ndarray:
+    def _velocity(self, count: int, u: float) -> np.ndarray:
         v = np.zeros((count, self.dim))
-        v[:, self.axis] = self.inward * self.record.u(t)
+        v[:, self.axis] = self.inward * u
         return v
 
-    def _hydrostatic(self, pts: np.ndarray, t: float) -> np.ndarray:
-        surface = self.base + self.record.eta(t)
+    def _hydrostatic(self, pts: np.ndarray, eta: float) -> np.ndarray:
+        surface = self.base + eta
         j = np.zeros(len(pts), dtype=np.int64)
         if self.dim == 3:  # the particle's column across the side
             j = np.clip(np.rint((pts[:, 1 - self.axis] - self.across[0, 0]) / self.dx), 0,
@@ -275,10 +287,27 @@ class Inflow(Effect):
         st = sim.state
         if self.name not in st.effects:
             next_ident = self.n_initial if self.n_initial is not None else int(st.ident.max()) + 1
-            st.effects[self.name] = {"next_ident": int(next_ident), "emitted": 0, "absorbed": 0,
-                                     "next_column": self._first_column(
-                                         self.record.travelled(st.time)), "held": []}
-            self._replace_buffer(sim, st.time, emitted=np.zeros((0, self.dim)))
+            s = self.record.travelled(st.time)
+            mine = {"next_ident": int(next_ident), "emitted": 0, "absorbed": 0,
+                    "next_column": self._first_column(s), "held": [],
+                    "s": s, "eta": self.record.eta(st.time), "u": self.record.u(st.time)}
+            if self.characteristics is not None:
+                mine["r_minus"] = self.characteristics.still()
+            st.effects[self.name] = mine
+            self._replace_buffer(sim, emitted=np.zeros((0, self.dim)))
+
+    def _advance(self, sim: Simulation, dt: float) -> tuple[float, float, float]:
+        """The buffer's travelled distance s, surface eta and velocity u at the state's time."""
+        st, mine = sim.state, sim.state.effects[self.name]
+        t = st.time
+        law = self.characteristics
+        if law is None:
+            return self.record.travelled(t), self.record.eta(t), self.record.u(t)
+        measured = law.measure(self._xi(st.position), self.inward * st.velocity[:, self.axis],
+                               st.kind)
+        mine["r_minus"] = law.relax(mine["r_minus"], measured, dt)
+        eta, u = law.boundary(mine["r_minus"], t, self.record.eta(t))
+        return mine["s"] + 0.5 * (mine["u"] + u) * dt, eta, u
 
     def _column_of(self, pos: np.ndarray, s: float) -> np.ndarray:
         """The buffer column whose slot holds each position (xi in [xi_c - dx/2, xi_c + dx/2))."""
@@ -286,18 +315,18 @@ class Inflow(Effect):
 
     def after_move(self, sim: Simulation, ctx: StepContext) -> bool:
         st, mine = sim.state, sim.state.effects[self.name]
-        t1 = st.time
-        s1 = self.record.travelled(t1)
+        s1, eta1, u1 = self._advance(sim, ctx.dt)
         first = self._first_column(s1)
         kept = (st.kind == BUFFER) & (st.ident >= 0)  # the held columns' particles
-        st.position[kept, self.axis] += self.inward * (s1 - self.record.travelled(t1 - ctx.dt))
+        st.position[kept, self.axis] += self.inward * (s1 - mine["s"])
+        mine.update(s=s1, eta=eta1, u=u1)
         col = self._column_of(st.position, s1)
         held = np.asarray(mine.get("held", []), dtype=np.int64)
         # Columns [next_column, first) crossed into the domain since the last emission; the
         # count is kept (not recomputed from s at the previous step) so that rounding can
         # never emit a column twice. A held column emits its own particles as fluid.
         crossed = np.arange(mine["next_column"], first)
-        emitted = self._particles(crossed[~np.isin(crossed, held)], s1, t1)
+        emitted = self._particles(crossed[~np.isin(crossed, held)], s1, eta1)
         release = kept & (col < first)
         # After a trough (s falling) the columns [first, next_column) re-enter the buffer, and
         # they are held: the water in their slots becomes their particles, where it stands,
@@ -313,51 +342,53 @@ class Inflow(Effect):
         take = inside & in_held
         back = inside & ~in_held
         gone = kept & ~release & ~in_held  # beyond the strip's far end
-        fresh = self._lattice_buffer(s1, t1, held)
+        fresh = self._lattice_buffer(s1, eta1, held)
         buf = (st.kind == BUFFER) & (st.ident < 0)
         changed = release.any() or take.any() or back.any() or gone.any()
         if not len(emitted) and not changed and int(buf.sum()) == len(fresh):
             st.position[buf] = fresh  # the same particles, moved: no re-ordering needed
-            st.velocity[buf | kept] = self._velocity(int((buf | kept).sum()), t1)
+            st.velocity[buf | kept] = self._velocity(int((buf | kept).sum()), u1)
             st.pressure[buf | kept] = 0.0
             return False
         n_release = int(release.sum())
         st.kind[release] = FLUID
-        st.velocity[release] = self._velocity(n_release, t1)
-        st.pressure[release] = self._hydrostatic(st.position[release], t1)
+        st.velocity[release] = self._velocity(n_release, u1)
+        st.pressure[release] = self._hydrostatic(st.position[release], eta1)
         mine["emitted"] += n_release
         st.kind[take] = BUFFER
         mine["absorbed"] += int(take.sum()) + int(back.sum())
         st.permute(np.flatnonzero(~(back | gone)))
         hold = (st.kind == BUFFER) & (st.ident >= 0)
-        st.velocity[hold] = self._velocity(int(hold.sum()), t1)
+        st.velocity[hold] = self._velocity(int(hold.sum()), u1)
         st.pressure[hold] = 0.0
-        self._replace_buffer(sim, t1, emitted)
+        self._replace_buffer(sim, emitted)
         return True
 
-    def _lattice_buffer(self, s: float, t: float, held: np.ndarray) -> np.ndarray:
+    def _lattice_buffer(self, s: float, eta: float, held: np.ndarray) -> np.ndarray:
         """Particles of the buffer's lattice columns: those of the strip that are not held."""
         columns = self._columns(s)
-        return self._particles(columns[~np.isin(columns, held)], s, t)
+        return self._particles(columns[~np.isin(columns, held)], s, eta)
 
-    def _replace_buffer(self, sim: Simulation, t: float, emitted: np.ndarray) -> None:
+    def _replace_buffer(self, sim: Simulation, emitted: np.ndarray) -> None:
         st, mine = sim.state, sim.state.effects[self.name]
+        eta, u = mine["eta"], mine["u"]
         st.permute(np.flatnonzero((st.kind != BUFFER) | (st.ident >= 0)))
         if len(emitted):
             ident = np.arange(mine["next_ident"], mine["next_ident"] + len(emitted))
             mine["next_ident"] += len(emitted)
             mine["emitted"] += len(emitted)
-            st.append(emitted, self._velocity(len(emitted), t), self._hydrostatic(emitted, t),
+            st.append(emitted, self._velocity(len(emitted), u), self._hydrostatic(emitted, eta),
                       FLUID, ident)
-        fresh = self._lattice_buffer(self.record.travelled(t), t,
-                                     np.asarray(mine.get("held", []), dtype=np.int64))
-        st.append(fresh, self._velocity(len(fresh), t), np.zeros(len(fresh)), BUFFER,
+        fresh = self._lattice_buffer(mine["s"], eta, np.asarray(mine["held"], dtype=np.int64))
+        st.append(fresh, self._velocity(len(fresh), u), np.zeros(len(fresh)), BUFFER,
                   np.full(len(fresh), -1))
 
     def values(self, sim: Simulation) -> dict[str, float]:
         mine = sim.state.effects.get(self.name, {})
         return {"inflow_emitted": float(mine.get("emitted", 0)),
-                "inflow_absorbed": float(mine.get("absorbed", 0))}
+                "inflow_absorbed": float(mine.get("absorbed", 0)),
+                "inflow_eta": float(mine.get("eta", 0.0)),
+                "inflow_velocity": float(mine.get("u", 0.0))}
 
     def summary(self, sim: Simulation) -> dict[str, Any]:
         mine = sim.state.effects[self.name]
