@@ -11,7 +11,8 @@ slower than the stream built up pressure against the fixed buffer pressure and f
 (a 0.3 m/s inflow into still water lost 60 % of what it emitted and blew up within 0.5 s).
 
 The buffer's columns sit at xi_c(t) = s(t) - (c + 1/2) dx (xi the distance into the domain,
-s(t) the integral of u), filled on the lattice, so they are a function of time alone. A column
+s(t) the integral of u, kept in the effect's state with the surface and velocity of the
+step), filled on the lattice. A column
 whose xi crosses 0 is emitted as fluid particles with the buffer's velocity and pressure. When
 the buffer draws back (u < 0, a wave trough) and a column re-enters the strip at the side, it
 is held: the water in its slot becomes its particles where they stand, and they move with the
@@ -21,10 +22,13 @@ a lattice column is removed. The bed and side walls go on under and beside the b
 (engine.particles._wall_shell, and `buffer_bed` for terrain).
 
 Surface and velocity (scene.Inflow): constant height/velocity; a series or file of [t, eta] or
-[t, eta, u] (linear in time, held at the ends); or a solitary wave,
+[t, eta, u] (linear in time, held after the end when u is given); or a solitary wave,
     eta = A sech^2(k c (t - t0)), k = sqrt(3 A / (4 d^3)), c = sqrt(g (d + A)),
     u = c eta / (d + eta).
-When only eta is given, u is the long-wave simple-wave velocity 2 (sqrt(g (d + eta)) - sqrt(g d)).
+When only eta is given, the record is the surface at the side and the velocity comes from the
+water inside (engine.effects.inflow_radiation: the outgoing long-wave characteristic; into still
+water that is the simple-wave velocity 2 (sqrt(g (d + eta)) - sqrt(g d)), which the record
+reports as its u); after the record ends the side radiates.
 Heights are above the still-water level, or above the bed when the scene has none; d is the
 still depth at the side (the mean over its wet columns). The level is the lattice plane nearest
 the scene's: a box of water 5.4 dx deep holds 5 rows, and a buffer filled to 5.4 dx would push

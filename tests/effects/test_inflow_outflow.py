@@ -82,7 +82,7 @@ def test_open_side_drains_a_tank_and_keeps_the_mass_balance():
 
 
 def test_buffer_is_rebuilt_from_time_alone():
-    # The buffer at time t depends on t only, so rollbacks and resumes need no extra state.
+    # With its velocity given, the buffer at time t depends on t only: s(t) is the record's.
     scene = load_scene(_channel(height=0.1, velocity=2.0))
     particles = build_particles(scene)
     inflow = Inflow(scene, particles)
