@@ -403,6 +403,9 @@ class Inflow(Effect):
                 "max_velocity": self.record.u_max, "max_eta": self.record.eta_max}
 
     def results(self, sim: Simulation) -> dict[str, np.ndarray]:
+        """The record sampled over the run. For a surface-only record its velocity is the
+        simple-wave one into still water; what the buffer did, step by step, is in the
+        diagnostics inflow_eta and inflow_velocity."""
         t = np.linspace(0.0, self.scene.duration, 201)
         return {"time": t, "eta": self.record._eta(t), "velocity": self.record._u(t)}
 
