@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 
 import engine
-from engine import Cancelled
 from engine.effects.inflow import Inflow
 from engine.effects.inflow_radiation import Characteristics
 from engine.particles import FLUID, build_particles
 from engine.scene import load_scene
 from engine.simulation import Simulation, State
+from tests.resume import stopped_and_resumed
 
 G = 9.81
 
@@ -125,13 +125,7 @@ def test_a_resumed_run_takes_the_invariant_up_where_it_stopped(tmp_path):
              "outputs": {"frames": [0.0, 0.3], "images": False}}
     whole = engine.run(scene, tmp_path / "whole", checkpoint_path=tmp_path / "a.ckpt",
                        checkpoint_every=10)
-    calls = []
-    with pytest.raises(Cancelled):
-        engine.run(scene, tmp_path / "part", checkpoint_path=tmp_path / "b.ckpt",
-                   checkpoint_every=10, progress=calls.append,
-                   should_stop=lambda: len(calls) >= 25)
-    resumed = engine.run(scene, tmp_path / "part", checkpoint_path=tmp_path / "b.ckpt",
-                         checkpoint_every=10)
+    resumed = stopped_and_resumed(scene, tmp_path / "part", stop_after=25)
     with h5py.File(whole.files["result.h5"]) as a, h5py.File(resumed.files["result.h5"]) as b:
         u = a["diagnostics/inflow_velocity"][:]
         assert u.max() > 0.05  # the pulse went in

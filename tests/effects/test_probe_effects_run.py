@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import engine
-from engine import Cancelled
+from tests.resume import stopped_and_resumed
 
 from .probe_scenes import levee
 
@@ -52,13 +52,8 @@ def test_run_writes_and_resumes_the_effects(tmp_path) -> None:
     assert [t["name"] for t in fx["loads"]["targets"]] == ["dam", "+x"]
     assert fx["levee_failure"]["breaches"][0]["patch"] == "0,0:-x"
 
-    calls = []
-    with pytest.raises(Cancelled):  # stopped after the checkpoint at step 20, before the break
-        engine.run(scene(), tmp_path / "part", checkpoint_path=tmp_path / "b.ckpt",
-                   checkpoint_every=10, progress=calls.append,
-                   should_stop=lambda: len(calls) >= 20)
-    resumed = engine.run(scene(), tmp_path / "part", checkpoint_path=tmp_path / "b.ckpt",
-                         checkpoint_every=10)
+    # stopped after the checkpoint at step 20, before the break
+    resumed = stopped_and_resumed(scene(), tmp_path / "part", stop_after=20)
     with h5py.File(whole.files["result.h5"]) as a, h5py.File(resumed.files["result.h5"]) as b:
         for name, datasets in NAMES.items():
             for d in datasets:

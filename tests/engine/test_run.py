@@ -14,6 +14,7 @@ from engine.particles import build_particles
 from engine.scene import Scene
 from engine.simulation import DIAGNOSTICS, Simulation, State
 from engine.validation import dam_break
+from tests.resume import stopped_and_resumed
 
 from .conftest import tank
 
@@ -68,14 +69,7 @@ def test_resume_from_checkpoint_equals_uninterrupted_run(tmp_path) -> None:
     scene.update(duration=0.06, outputs={"frames": [0.0, 0.03, 0.06], "images": False})
     whole = engine.run(scene, tmp_path / "whole", checkpoint_path=tmp_path / "a.ckpt",
                        checkpoint_every=10)
-    calls = []
-    with pytest.raises(Cancelled):
-        engine.run(scene, tmp_path / "part", checkpoint_path=tmp_path / "b.ckpt",
-                   checkpoint_every=10, progress=calls.append,
-                   should_stop=lambda: len(calls) >= 25)
-    assert (tmp_path / "b.ckpt").exists()
-    resumed = engine.run(scene, tmp_path / "part", checkpoint_path=tmp_path / "b.ckpt",
-                         checkpoint_every=10)
+    resumed = stopped_and_resumed(scene, tmp_path / "part", stop_after=25)
     assert resumed.report["steps"] == whole.report["steps"]
     with h5py.File(whole.files["result.h5"]) as a, h5py.File(resumed.files["result.h5"]) as b:
         for k in ("0", "1", "2"):
