@@ -241,6 +241,8 @@ class Inflow(Effect):
                 depth, g, self.record.end, self.record.eta(self.record.end),
                 offset=self.length, strip=2.0 * self.length, width=width, dx=scene.dx,
                 dim=self.dim)
+            if particles is not None:  # the water at rest is the reference
+                self.characteristics.calibrate(self._xi(particles.position), particles.kind)
 
     # ---- the buffer at time t ----------------------------------------------------------------
     def _first_column(self, s: float) -> int:

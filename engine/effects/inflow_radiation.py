@@ -24,6 +24,13 @@ weight sin^2(pi (xi - L) / 2 L): the weights of a lattice's columns sum to exact
 water reads its depth exactly, and a particle crossing the strip's edges changes the sums
 continuously, not by a whole particle's volume. R- is then relaxed over the time a long wave
 takes to cross the strip, which keeps the buffer's speed from following particle-scale noise.
+
+Over terrain the strip's water at rest need not stand at the side's depth d: on Monai's
+lattice at dx 0.02 m the bed rises under the strip, which holds 38 particles a column where the
+side's 7 rows and 6 columns would be 42, so still water read 0.124 m for 0.135 and the buffer
+pushed it in at 0.11 m/s (0.26 m^3 of excess water by 10 s). So what the water at rest reads
+is taken as still water's invariant, and a wave's is measured from it (`calibrate`; no
+correction where the bed is a lattice plane).
 """
 
 from __future__ import annotations
@@ -49,6 +56,12 @@ class Characteristics:
         self.cell_volume = dx**dim / width  # a particle's volume per unit width of the side
         self.offset = offset
         self.relax_time = strip / math.sqrt(g * max(depth, dx))
+        self.rest_error = 0.0
+
+    def calibrate(self, xi: np.ndarray, kind: np.ndarray) -> None:
+        """Take what the water at rest (the initial particles) reads as still water's invariant."""
+        self.rest_error = 0.0
+        self.rest_error = self.still() - self.measure(xi, np.zeros(len(xi)), kind)
 
     def still(self) -> float:
         """R- of still water at the side's depth."""
@@ -62,7 +75,7 @@ class Characteristics:
         total = float(w.sum())
         depth = total * self.cell_volume / (0.5 * self.strip)
         u = float(w @ normal_velocity[inside]) / total if total > 0.0 else 0.0
-        return u - 2.0 * math.sqrt(self.g * depth)
+        return u - 2.0 * math.sqrt(self.g * depth) + self.rest_error
 
     def relax(self, r_minus: float, measured: float, dt: float) -> float:
         return r_minus + (measured - r_minus) * min(1.0, dt / self.relax_time)

@@ -132,3 +132,28 @@ def test_a_resumed_run_takes_the_invariant_up_where_it_stopped(tmp_path):
         np.testing.assert_array_equal(u, b["diagnostics/inflow_velocity"][:])
         for name in ("position", "velocity", "kind"):
             np.testing.assert_array_equal(a[f"frames/1/{name}"][:], b[f"frames/1/{name}"][:])
+
+
+def test_still_water_over_a_raised_bed_stays_still():
+    # The bed under the strip is two spacings higher than at the side (an obstacle box on the
+    # floor), so the strip's still water reads 0.08 m for the side's 0.1 m, an invariant 0.2
+    # m/s off: taken as is, the buffer would push still water in at about that speed. The
+    # water at rest is the reference, so nothing moves.
+    d, dx = 0.1, 0.01
+    scene = load_scene({**_basin([[0, 0], [1, 0]], d, dx, 0.5, 0.5), "alpha": 0.05,
+                        "obstacles": {"boxes": [{"min": [0, 0], "max": [0.2, 2 * dx]}]}})
+    particles = build_particles(scene)
+    inflow = Inflow(scene, particles)
+    law = inflow.characteristics
+    raw = law.measure(inflow._xi(particles.position), np.zeros(len(particles.kind)),
+                      particles.kind) - law.rest_error
+    assert raw - law.still() == pytest.approx(2 * (math.sqrt(G * d) - math.sqrt(G * 0.08)),
+                                              rel=1e-9)
+    sim = Simulation(scene, State.at_rest(particles), alpha=0.05, particles=particles,
+                     effects=[inflow])
+    fastest = 0.0
+    while sim.state.time < scene.duration:
+        sim.step()
+        fastest = max(fastest, abs(sim.state.effects["inflow"]["u"]))
+    assert fastest < 1e-3
+    assert sim.state.effects["inflow"]["emitted"] == 0
