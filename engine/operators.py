@@ -109,24 +109,22 @@ def _solve_small(m, b, out, i):
 
 
 @nb.njit(cache=True, parallel=True)
-def pressure_acceleration(pos, p, p_last, indptr, nbr, fij, volume, is_fluid, rho_g, rho0, wet):
+def pressure_acceleration(pos, p, indptr, nbr, fij, volume, is_fluid, rho_g, rho0, wet):
     """-(1/rho0) <grad p>_i for fluid particles:
-        <grad p>_i = M_i^{-1} sum_j V (p_i + p_j - 2 p^n_i) grad_i W_ij,
-        M_i = -sum_j V F_ij r_ij (x) r_ij   (the identity under full support).
-    - For the new pressure p this is method.md's symmetric gradient, the negative adjoint of
-      engine.operators.divergence: the projection then cannot amplify any velocity (the
-      linearised step of a 2-D still tank has spectral radius 1.000; with the difference form
-      p_j - p_i it was 1.077 and the tank blew up after ~300 steps).
-    - The term -2 p^n_i sum_j V grad W uses the last pressure p^n, so it does not touch that
-      stability (it does not depend on p); it cancels the symmetric form's error 2 p_i sum_j V
-      grad W where the support is truncated. At the free surface that error lifted the top
-      layer of a still tank by 0.024 m/s per step.
-    - M_i^{-1} (the kernel-gradient correction of Khayyer, Gotoh & Shao 2008) restores the
-      full gradient on a truncated support: a free-surface particle would otherwise feel half
-      the pressure gradient and sink into the layer below.
-    Together the gradient of a still (hydrostatic) pressure is exact. Wall neighbours carry the
-    mirrored pressure of engine.walls; dry walls count as air. The corrector divides by rho0,
-    as the PPE does."""
+        <grad p>_i = M_i^{-1} sum_j V (p_j - p_i) grad_i W_ij,
+        M_i = -sum_j V F_ij r_ij (x) r_ij   (the identity under full support),
+    the difference form with the kernel-gradient correction M_i^{-1} (Khayyer, Gotoh & Shao
+    2008): exact for a linear pressure (hydrostatic, tested) on any support, so a free-surface
+    particle feels the whole gradient and does not sink into the layer below.
+    It replaced the symmetric form with an explicit correction, sum_j V (p_i + p_j - 2 p^n_i)
+    grad_i W_ij, which is the negative adjoint of the divergence for the new pressure but lags
+    by a step where sum_j V grad_i W_ij is not zero (a partly wet wall, a disordered lattice):
+    the change of p_i from one step to the next then acts on u_i unseen by the PPE, and the
+    linearised step had eigenvalues -1.2 to -1.3 there (benchmarks/linear_step.py), a
+    period-2 growth that kicked fluid at a far wall to 1-5 m/s (docs/engine.md).
+    Wall neighbours carry the mirrored pressure of engine.walls (p_w - p_i is the hydrostatic
+    jump); dry walls count as air, partly wet ones in part. The corrector divides by rho0, as
+    the PPE does."""
     n, dim = pos.shape
     out = np.zeros((n, dim))
     for i in nb.prange(n):
@@ -134,21 +132,20 @@ def pressure_acceleration(pos, p, p_last, indptr, nbr, fij, volume, is_fluid, rh
             continue
         m = np.zeros((dim, dim))
         b = np.zeros(dim)
-        base = p[i] - 2.0 * p_last[i]
         for k in range(indptr[i], indptr[i + 1]):
             j = nbr[k]
             if j == i:
                 continue
             vol = volume
             if is_fluid[j]:
-                pj = p[j]
+                dp = p[j] - p[i]
             elif wet[j] > 0.0:
-                pj = p[i] + mirror_jump(pos, rho_g, i, j)
+                dp = mirror_jump(pos, rho_g, i, j)
                 vol = volume * wet[j]  # a partly wet wall counts in part
             else:
                 continue  # a dry wall counts as air
             f = fij[k]
-            s = vol * (base + pj) * f / rho0
+            s = vol * dp * f / rho0
             for a in range(dim):
                 ra = pos[i, a] - pos[j, a]
                 b[a] -= s * ra

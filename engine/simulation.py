@@ -155,8 +155,6 @@ class Simulation:
                                    for a in range(self.dim)])
         self.grid = CellGrid.covering(self.lo - margin, self.hi + margin, sc.support)
         self.solver = PressureSolver(sc.solver.method, sc.solver.rtol, sc.solver.maxiter)
-        # rho0 |g| times the domain height: no still water reaches it
-        self.p_ref_cap = self.rho0 * self.body_accel * float(self.hi[-1] - self.lo[-1])
         self.dt_scale = 1.0  # lowered by the watchdog after a blow-up
         if self.effects is None:
             self.effects = build_effects(sc, self.particles)
@@ -274,41 +272,18 @@ class Simulation:
         tic = _lap(phases, "sums", tic)
         _, tic = self._run_hooks("before_solve", ctx, phases, tic)
 
-        # The gradient needs the pressure of the last step (see pressure_acceleration); from
-        # rest, that of a first solve.
-        p = st.pressure[:n].copy()
-        # (A state with no pressure at all is a start from rest, also after a watchdog rollback
-        # to t = 0: with p^n = 0 the first step's gradient would lift the surface.)
-        setups = 0
-        for _ in range(1 if np.any(p) else 2):
-            p_last = p
-            matrix, rhs = assemble(pos, nbrs.indptr, nbrs.nbr, nbrs.fij, source, role, p_fixed,
-                                   self.rho_g, wet, self.volume, self.eta2)
-            tic = _lap(phases, "ppe_assembly", tic)
-            x0 = np.where(role == UNKNOWN, p, p_fixed)
-            p, stats = self.solver.solve(matrix, rhs, x0, fixed=role != UNKNOWN,
-                                         labels=st.ident[:n])
-            p[role == DIRICHLET] = p_fixed[role == DIRICHLET]
-            p[role == WALL] = 0.0
-            setups += stats.setup
-            tic = _lap(phases, "ppe_solve", tic)
+        matrix, rhs = assemble(pos, nbrs.indptr, nbrs.nbr, nbrs.fij, source, role, p_fixed,
+                               self.rho_g, wet, self.volume, self.eta2)
+        tic = _lap(phases, "ppe_assembly", tic)
+        x0 = np.where(role == UNKNOWN, st.pressure[:n], p_fixed)  # warm start: the last pressure
+        p, stats = self.solver.solve(matrix, rhs, x0, fixed=role != UNKNOWN, labels=st.ident[:n])
+        p[role == DIRICHLET] = p_fixed[role == DIRICHLET]
+        p[role == WALL] = 0.0
+        setups = stats.setup
+        tic = _lap(phases, "ppe_solve", tic)
 
-        # The last pressure cancels the symmetric gradient's error on a truncated support
-        # (engine.operators.pressure_acceleration); it is explicit, so where it is far above
-        # the scene's hydrostatic scale (an impact) it is capped there: uncapped, the lagged
-        # impact pressure at a thinning sheet made the 1:10 run-up blow up at 0.23 s.
-        # At a particle that was at the surface last step too (its pressure no more than one
-        # row's weight) the pressure is prescribed, so its own p_s serves: with p^n, the change
-        # of p_s between steps (p_s follows the row gap) pushed it along the cut side of its
-        # support, and a solitary wave 8 rows deep ran 5 % fast, not at c
-        # (benchmarks/long_wave_celerity.py). A particle just flagged keeps p^n: given p_s,
-        # the particles flagged at the edge of an inflow buffer in a 4 mm wave were kicked to
-        # 0.25-0.29 m/s (0.15 with p^n; tests/effects/test_inflow_outflow.py).
-        p_ref = np.clip(p_last, -self.p_ref_cap, self.p_ref_cap)
-        carried = (role == DIRICHLET) & (p_last <= np.linalg.norm(self.rho_g) * sc.dx)
-        p_ref[carried] = p_fixed[carried]
-        acc = pressure_acceleration(pos, p, p_ref, nbrs.indptr, nbrs.nbr, nbrs.fij, self.volume,
-                                    is_fluid, self.rho_g, self.rho0, wet)
+        acc = pressure_acceleration(pos, p, nbrs.indptr, nbrs.nbr, nbrs.fij, self.volume, is_fluid,
+                                    self.rho_g, self.rho0, wet)
         tic = _lap(phases, "sums", tic)
 
         new_vel = np.where(is_fluid[:, None], ustar + dt * acc, 0.0)

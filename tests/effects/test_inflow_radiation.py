@@ -88,14 +88,10 @@ def test_records_that_give_the_velocity_keep_it():
         assert Inflow(scene, build_particles(scene)).characteristics is None
 
 
-@pytest.mark.parametrize(("give_velocity", "kept"), [(False, (0.0, 0.15)), (True, (0.9, 1.1))])
-def test_a_pulse_reflected_by_the_far_wall_leaves_through_the_input_side(give_velocity, kept):
-    # A 1 cm, 0.8 s pulse into 0.1 m of water (4.2 columns of the buffer); the wall at 1 m sends
-    # it back to the side at about 2 s. Given the surface alone, the buffer draws back as it
-    # returns and the water it brought leaves: at 3.2 s under 0.15 of the pulse is left (one
-    # particle in 40). Given the simple-wave velocity as well (the buffer a piston at rest after
-    # the record), the basin keeps it all.
-    d, dx, amplitude, length = 0.1, 0.01, 0.01, 0.8
+def _pulse_through_the_basin(dx: float, give_velocity: bool) -> tuple[float, float, float]:
+    """A 1 cm, 0.8 s pulse into 0.1 m of water in a basin 1 m long, 3.2 s: the share of its
+    volume left in the basin, the largest speed and the buffer's fastest withdrawal."""
+    d, amplitude, length = 0.1, 0.01, 0.8
     t = np.linspace(0.0, length, 17)
     eta = amplitude * np.sin(np.pi * t / length) ** 2
     u = 2 * (np.sqrt(G * (d + eta)) - math.sqrt(G * d))
@@ -110,10 +106,35 @@ def test_a_pulse_reflected_by_the_far_wall_leaves_through_the_input_side(give_ve
         withdrew = min(withdrew, sim.state.effects["inflow"]["u"])
     pulse = np.trapezoid((d + eta) * u, t)
     left = (np.count_nonzero(sim.state.kind == FLUID) - n0) * dx**2 / pulse
+    return left, fastest, withdrew
+
+
+@pytest.mark.parametrize(("give_velocity", "kept"), [(False, (0.0, 0.15)), (True, (0.9, 1.1))])
+def test_a_pulse_reflected_by_the_far_wall_leaves_through_the_input_side(give_velocity, kept):
+    # A 1 cm, 0.8 s pulse into 0.1 m of water (4.2 columns of the buffer); the wall at 1 m sends
+    # it back to the side at about 2 s. Given the surface alone, the buffer draws back as it
+    # returns and the water it brought leaves: at 3.2 s under 0.15 of the pulse is left (one
+    # particle in 40). Given the simple-wave velocity as well (the buffer a piston at rest after
+    # the record), the basin keeps it all.
+    left, fastest, withdrew = _pulse_through_the_basin(0.01, give_velocity)
     assert kept[0] <= left <= kept[1]
     assert fastest < 0.5
     if not give_velocity:  # the returning wave's velocity, about -2 (c - c0) = -0.1 m/s
         assert -0.12 < withdrew < -0.06
+
+
+@pytest.mark.parametrize("give_velocity", [False, True])
+def test_the_pulse_at_a_finer_spacing_meets_the_far_wall_calmly(give_velocity):
+    # Hard: at dx = 7.5 mm, with the symmetric gradient and its lagged reference (before
+    # engine.operators' difference form), fluid near the bed a few spacings from the far wall
+    # was kicked to 1-5 m/s as the pulse reached it (58 m/s without the watchdog), from a
+    # period-2 oscillation of the pressure there (the linearised step's eigenvalue -1.2,
+    # benchmarks/linear_step.py). Measured now: 0.24 / 0.33 m/s at most, surface alone /
+    # velocity given (the pulse itself moves at 0.1 m/s, the buffer's edge faster).
+    left, fastest, _ = _pulse_through_the_basin(0.0075, give_velocity)
+    assert fastest < 0.5
+    if not give_velocity:
+        assert left <= 0.15
 
 
 def test_a_resumed_run_takes_the_invariant_up_where_it_stopped(tmp_path):

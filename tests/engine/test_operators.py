@@ -64,7 +64,7 @@ def test_corrected_gradient_is_exact_on_a_truncated_support() -> None:
     g = np.array([0.0, -9810.0])
     p = 5000.0 + pos @ g
     fluid = np.ones(len(pos), bool)
-    acc = pressure_acceleration(pos, p, p, nb.indptr, nb.nbr, nb.fij, vol, fluid,
+    acc = pressure_acceleration(pos, p, nb.indptr, nb.nbr, nb.fij, vol, fluid,
                                 np.zeros(2), 1000.0, np.zeros(len(pos), bool))
     acc = acc[not_corner]
     np.testing.assert_allclose(acc, np.broadcast_to(-g / 1000.0, acc.shape), atol=1e-9)

@@ -80,13 +80,13 @@ def test_resume_from_checkpoint_equals_uninterrupted_run(tmp_path) -> None:
 
 
 def test_fixed_dt_past_cfl_is_reported_and_the_watchdog_rolls_back(tmp_path) -> None:
-    # A fixed dt of 7.5 ms is about three times the CFL bound of this surge: without the
-    # watchdog particles go through the tank's walls (at 5 ms, twice the bound, the contact
-    # stop of engine.walls holds them); with it the run goes back at the first sign (since the
-    # fluid contact stop of engine.collisions, a density error of 0.46 a step before particles
-    # leave), halves the step, and completes with no particle outside.
+    # A fixed dt of 10 ms is about four times the CFL bound of this surge: without the
+    # watchdog particles go through the tank's walls (two by t = 0.08 s; at 7.5 ms, three
+    # times the bound, none since the gradient's difference form, engine.operators); with it
+    # the run goes back at the first sign, halves the step, and completes with no particle
+    # outside.
     data = dam_break.scene(10).model_dump()
-    data.update(time_step={"dt": 0.0075}, duration=0.15)
+    data.update(time_step={"dt": 0.01}, duration=0.15)
     scene = Scene.model_validate(data)
     sim = Simulation(scene, State.at_rest(build_particles(scene)), alpha=0.0)
     outside = 0
