@@ -6,8 +6,9 @@ applied to the corrected velocity before the wall stops of engine.walls, so that
 last word and no fluid goes through a wall.
 
 Why: the projection's operators are not exact adjoints on a disordered set (the corrected
-gradient, the lagged pressure term, the Laplacian of the PPE), so it does not stop two
-particles that close in on each other. Particles at a wall or next to the surface, which
+gradient, the Laplacian of the PPE; the lagged pressure term of the symmetric gradient used
+when this was measured), so it does not stop two particles that close in on each other.
+Particles at a wall or next to the surface, which
 shifting leaves alone (engine.shifting), then pair up: in the 1:10 run-up of tests/stability two
 particles of the pool left at the back wall closed to 0.15 dx, the PPE gave them 6.5 kPa (11
 times the hydrostatic pressure of the column) and threw them out at 2 m/s, the energy up by

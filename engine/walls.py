@@ -51,7 +51,8 @@ mirror the particle's own velocity into the wall (a relative velocity of 2 u . n
 moving into a wall sees a compression and the PPE stops it. For fluid leaving a wall the
 suction this gives is limited to a leaving speed of u_release (0.03 sqrt(g h)) beyond the
 wall's own speed away from it (only the inflow buffer moves; in a trough the water follows it
-out, docs/engine.md). Measured:
+out, docs/engine.md). Measured (with the symmetric gradient used until c1aff0d,
+engine.operators):
 - unlimited (walls exactly adjoint to the gradient: spectral radius 1.000 of the linearised
   step of a still tank), the dam-break column stuck to the back wall and blew up at step 154;
 - with no suction at all, the still tank's corners amplified a leaving velocity by 7.6 % per

@@ -129,7 +129,7 @@ def test_the_pulse_at_a_finer_spacing_meets_the_far_wall_calmly(give_velocity):
     # engine.operators' difference form), fluid near the bed a few spacings from the far wall
     # was kicked to 1-5 m/s as the pulse reached it (58 m/s without the watchdog), from a
     # period-2 oscillation of the pressure there (the linearised step's eigenvalue -1.2,
-    # benchmarks/linear_step.py). Measured now: 0.24 / 0.33 m/s at most, surface alone /
+    # benchmarks/linear_step.py). Measured now: 0.21 / 0.36 m/s at most, surface alone /
     # velocity given (the pulse itself moves at 0.1 m/s, the buffer's edge faster).
     left, fastest, _ = _pulse_through_the_basin(0.0075, give_velocity)
     assert fastest < 0.5
