@@ -20,7 +20,6 @@ withdrawal against the returning wave's long-wave velocity; the largest speed.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import tempfile
@@ -31,6 +30,8 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.append(str(ROOT))  # after PYTHONPATH, so another checkout can be measured
+
+from results_file import write_results  # noqa: E402
 
 import engine  # noqa: E402
 from engine.scene import Scene  # noqa: E402
@@ -98,9 +99,7 @@ def main(argv: list[str] | None = None) -> int:
                   f"{100 * r['from_side_mean_m']:6.2f}c {r['reflection']:5.2f} "
                   f"{r['buffer_withdrawal_m_s']:+8.4f} {r['returning_wave_velocity_m_s']:+7.4f} "
                   f"{r['max_speed']:6.3f} {r['rollbacks']:5d} {r['wall_s']:7.1f}", flush=True)
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps({"cases": rows}, indent=1))
-    print(f"wrote {args.out}")
+    write_results(args.out, {"cases": rows})
     return 0
 
 

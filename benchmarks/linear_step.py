@@ -21,7 +21,6 @@ eigenvalue below -1 is a period-2 growth whatever dt is.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -31,9 +30,9 @@ import scipy.sparse.linalg as spla
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.append(str(ROOT))  # after PYTHONPATH, so another checkout can be measured
-sys.path.append(str(ROOT / "benchmarks"))
 
 from input_reflection import ALPHA, basin  # noqa: E402
+from results_file import write_results  # noqa: E402
 
 from engine.effects import Effect, build_effects  # noqa: E402
 from engine.particles import build_particles  # noqa: E402
@@ -142,6 +141,14 @@ def extremes(m: dict, lagged: bool) -> dict:
     return out
 
 
+def print_row(row: dict) -> None:
+    for name in ("engine", "lagged_reference"):
+        big, low = row[name]["largest_modulus"], row[name]["least_real"]
+        print(f"t {row['time']:.3f} s {name:>16}: largest |lambda| "
+              f"{big['value'][0]:+.3f}{big['value'][1]:+.3f}i at {big['at']}, least real "
+              f"{low['value'][0]:+.3f} at {low['at']}", flush=True)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--dx", type=float, default=0.005)
@@ -162,14 +169,8 @@ def main(argv: list[str] | None = None) -> int:
                "max_speed": float(np.abs(sim.state.velocity).max()),
                "engine": extremes(m, lagged=False), "lagged_reference": extremes(m, lagged=True)}
         rows.append(row)
-        for name in ("engine", "lagged_reference"):
-            big, low = row[name]["largest_modulus"], row[name]["least_real"]
-            print(f"t {row['time']:.3f} s {name:>16}: largest |lambda| "
-                  f"{big['value'][0]:+.3f}{big['value'][1]:+.3f}i at {big['at']}, least real "
-                  f"{low['value'][0]:+.3f} at {low['at']}", flush=True)
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps({"cases": rows}, indent=1))
-    print(f"wrote {args.out}")
+        print_row(row)
+    write_results(args.out, {"cases": rows})
     return 0
 
 
