@@ -117,9 +117,9 @@ def test_water_squeezed_through_an_opening_narrower_than_the_support() -> None:
     assert _passed_the_barrier(sim) >= 5
 
 
-@pytest.mark.xfail(strict=True, reason="the row in the opening clogs: the particle left at its "
-                   "entrance sees walls and an empty channel, not a free surface, so the PPE "
-                   "holds it at the column's pressure (docs/engine.md, Not done)")
+@pytest.mark.xfail(strict=True, reason="the row in the opening clogs: the umbrella scan finds the "
+                   "channel's walls, so the particle left at its entrance is not free surface "
+                   "and the PPE holds it at the column's pressure (docs/engine.md, Not done)")
 def test_water_keeps_flowing_through_an_opening_narrower_than_the_support() -> None:
     # The column's head (0.067 m) drives a jet of about sqrt(2 g H) = 1.1 m/s: the water should
     # keep coming through. With the symmetric gradient and its lagged reference (before
