@@ -120,8 +120,11 @@ def pressure_acceleration(pos, p, indptr, nbr, fij, volume, is_fluid, rho_g, rho
     grad_i W_ij, which is the negative adjoint of the divergence for the new pressure but lags
     by a step where sum_j V grad_i W_ij is not zero (a partly wet wall, a disordered lattice):
     the change of p_i from one step to the next then acts on u_i unseen by the PPE, and the
-    linearised step had eigenvalues -1.2 to -1.3 there (benchmarks/linear_step.py), a
-    period-2 growth that kicked fluid at a far wall to 1-5 m/s (docs/engine.md).
+    linearised step had eigenvalues -1.2 to -1.8 there (benchmarks/linear_step.py), a
+    period-2 growth that kicked fluid at a far wall to 1-5 m/s (docs/engine.md). The symmetric
+    form had been chosen early on, when this difference form made a still tank's linearised
+    step grow (spectral radius 1.077) and the tank blow up after ~300 steps; on the engine it
+    now serves, the still tanks hold their 5 s (tests/engine/test_validation.py).
     Wall neighbours carry the mirrored pressure of engine.walls (p_w - p_i is the hydrostatic
     jump); dry walls count as air, partly wet ones in part. The corrector divides by rho0, as
     the PPE does."""
