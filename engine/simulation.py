@@ -279,7 +279,6 @@ class Simulation:
         p, stats = self.solver.solve(matrix, rhs, x0, fixed=role != UNKNOWN, labels=st.ident[:n])
         p[role == DIRICHLET] = p_fixed[role == DIRICHLET]
         p[role == WALL] = 0.0
-        setups = stats.setup
         tic = _lap(phases, "ppe_solve", tic)
 
         acc = pressure_acceleration(pos, p, nbrs.indptr, nbrs.nbr, nbrs.fij, self.volume, is_fluid,
@@ -308,7 +307,7 @@ class Simulation:
         values = self._diagnostics(dt, rho, st.kind[:n] == FLUID, free, dense, new_vel)
         values["ppe_iterations"] = stats.iterations
         values["ppe_residual"] = stats.residual
-        values["ppe_setups"] = setups
+        values["ppe_setups"] = stats.setup
         changed, tic = self._run_hooks("after_move", ctx, phases, tic)
         if changed:
             self.rebuild()

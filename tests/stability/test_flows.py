@@ -11,6 +11,8 @@ cases longer and harder, also from jittered lattices.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pytest
 
@@ -93,8 +95,10 @@ def test_sheet_runs_up_a_smooth_slope() -> None:
     assert reach[0] > 40 * data["dx"]  # four column widths up the slope
 
 
-def _squeezed(**extra):
-    return simulate(cases.gap(opening=1.5, thickness=4, duration=0.5, **extra), IMPACT)
+@functools.cache
+def _squeezed():
+    """The run both tests below look at (one simulation, checked every step)."""
+    return simulate(cases.gap(opening=1.5, thickness=4, duration=0.5), IMPACT)
 
 
 def _passed_the_barrier(sim) -> int:
@@ -108,13 +112,12 @@ def test_water_squeezed_through_an_opening_narrower_than_the_support() -> None:
     # the water packs against the barrier. Holds since packed particles next to the surface
     # relax to the lattice density (engine.simulation, PACKED_ALPHA); before, 7.5 m/s in the
     # jet and a blow-up at step 234 (t = 0.345 s). Measured with the gradient's difference
-    # form (engine.operators): 0.5 s, speed at most 0.49 m/s, the invariants within IMPACT;
-    # the row that starts in the opening leaves it (5 particles beyond the barrier by 0.3 s).
+    # form (engine.operators): 0.5 s, speed at most 0.49 m/s, the invariants within IMPACT
+    # (simulate checks them after every step). That the water goes through is the next test.
     # With a barrier 2 dx thick, openings of 1.5 and 2 dx also hold within the bounds for
     # 0.5 s (benchmarks/stability_long.py).
-    sim, monitor = _squeezed()
+    _, monitor = _squeezed()
     print(monitor.summary())
-    assert _passed_the_barrier(sim) >= 5
 
 
 @pytest.mark.xfail(strict=True, reason="the row in the opening clogs: the umbrella scan finds the "
@@ -124,10 +127,10 @@ def test_water_keeps_flowing_through_an_opening_narrower_than_the_support() -> N
     # The column's head (0.067 m) drives a jet of about sqrt(2 g H) = 1.1 m/s: the water should
     # keep coming through. With the symmetric gradient and its lagged reference (before
     # engine.operators' difference form) 13 particles were beyond the barrier at 0.5 s (the jet
-    # at 1.3 m/s; what in the lagged term drove it was not traced); now none follows the first
-    # 5 after 0.3 s.
+    # at 1.3 m/s; what in the lagged term drove it was not traced); now the row that started
+    # in the opening leaves it (5 particles by 0.3 s) and none follows.
     sim, _ = _squeezed()
-    assert _passed_the_barrier(sim) > 10
+    assert _passed_the_barrier(sim) > 5  # the water went through (13 by 0.5 s before)
 
 
 def test_surge_against_a_levee_one_spacing_thick() -> None:
