@@ -19,6 +19,10 @@ flagged for single steps from 6.3 s (theta 0.947), kicked its neighbours to 0.5-
 surface only if nothing lies over it: no fluid particle and no wall wetter than OCCUPIED in
 the umbrella (Marrone et al. 2010) over its outward normal, the region within 4/3 dx of the
 point 4/3 dx out along the normal. Beyond a gap there is water; beyond a surface there is none.
+A wall counts there only across the normal, within AHEAD dx of its line (engine.walls): the
+walls above and below the front of water in a one-row channel are beside it, and counted
+they hid that front, so it kept the pressure of the water behind and the channel clogged
+(tests/stability/test_flows.py).
 Under SCAN_FROM a particle is surface without the scan (the outermost row of a level surface
 has 0.78): a deeper gap, flagged, is pulled shut by its p = 0, and nothing else closes a gap
 in thin water (alpha is 0 in the Monai scenes, and shifting leaves water within a support of
@@ -52,6 +56,8 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from engine.walls import AHEAD
+
 SCAN = 4.0 / 3.0  # the umbrella's size, in spacings (Marrone et al. 2010 with h = 4/3 dx)
 SCAN_FROM = 0.90  # fluid fractions from here to beta go through the scan; below, surface
 OCCUPIED = 0.5  # a wall counts as something in the umbrella from this wetness up
@@ -72,7 +78,7 @@ def detect(pos: np.ndarray, rho: np.ndarray, rho_wall: np.ndarray, is_fluid: np.
     theta = fluid_fraction(rho, rho_wall, rho_lattice)
     low = is_fluid & (theta < beta)
     return low & ~_covered(pos, is_fluid, low & (theta >= SCAN_FROM), indptr, nbr, fij, wet,
-                           SCAN * dx)
+                           SCAN * dx, AHEAD * dx)
 
 
 @nb.njit(cache=True, inline="always")
@@ -93,7 +99,7 @@ def _inward(i, pos, is_fluid, indptr, nbr, fij, wet, dim):
 
 
 @nb.njit(cache=True, parallel=True)
-def _covered(pos, is_fluid, candidate, indptr, nbr, fij, wet, scan):
+def _covered(pos, is_fluid, candidate, indptr, nbr, fij, wet, scan, ahead):
     """Which candidates have water (or a wet wall) in the umbrella over their outward normal
     n: the region within `scan` of T = x_i + scan n, a diamond
     |n.(x - T)| + |x_t| < scan near i, a disc beyond sqrt(2) scan (Marrone et al. 2010).
@@ -118,8 +124,10 @@ def _covered(pos, is_fluid, candidate, indptr, nbr, fij, wet, scan):
                 d = pos[j, a] - pos[i, a]
                 r2 += d * d
                 along -= d * inward[a]
+            across = np.sqrt(max(r2 - along * along, 0.0))
+            if not is_fluid[j] and across >= ahead:
+                continue  # a wall beside the normal, not across it (a channel's walls)
             if r2 < near2:
-                across = np.sqrt(max(r2 - along * along, 0.0))
                 inside = abs(along - scan) + across < scan
             else:
                 inside = r2 - 2.0 * scan * along + scan * scan < scan * scan

@@ -75,6 +75,12 @@ CONTACT_SWEEPS = 8
 # Share of |sum_w grad W| above which an axis counts as having a wall face across it
 # (stop_free_particles).
 AXIS_SHARE = 0.5
+# A wall lies ahead of a fluid particle along a direction if one of its particles is within
+# AHEAD dx of that ray (wall_ahead): a ray into a wall of the voxel lattice passes that near one
+# of its particles (at most 0.71 dx off, the covering radius of a face's square lattice), while
+# the walls beside a ray along a one-row channel are 0.9 dx or more from it (the contact stop
+# keeps them that far).
+AHEAD = 0.75
 
 
 @nb.njit(cache=True, inline="always")
@@ -84,6 +90,26 @@ def mirror_jump(pos, rho_g, i, w):
     for a in range(pos.shape[1]):
         s += rho_g[a] * (pos[w, a] - pos[i, a])
     return s
+
+
+@nb.njit(cache=True, inline="always")
+def wall_ahead(i, direction, pos, is_fluid, wet, least_wet, indptr, nbr, reach):
+    """Whether a wall particle at least `least_wet` wet lies in i's support ahead along the unit
+    vector `direction`, within `reach` (AHEAD dx) of the ray from i: a wall across the way, not
+    one beside it (the walls above and below a channel sum to a gradient along it)."""
+    for k in range(indptr[i], indptr[i + 1]):
+        j = nbr[k]
+        if is_fluid[j] or wet[j] < least_wet:
+            continue
+        along = 0.0
+        r2 = 0.0
+        for a in range(pos.shape[1]):
+            d = pos[j, a] - pos[i, a]
+            along += d * direction[a]
+            r2 += d * d
+        if along > 0.0 and r2 - along * along < reach * reach:
+            return True
+    return False
 
 
 @nb.njit(cache=True, parallel=True)
@@ -198,7 +224,7 @@ def stop_at_contact(vel, wall_vel, pos, is_fluid, indptr, nbr, limit):
 
 
 @nb.njit(cache=True, parallel=True)
-def stop_free_particles(vel, wall_vel, pos, free, is_fluid, indptr, nbr, fij):
+def stop_free_particles(vel, wall_vel, pos, free, is_fluid, indptr, nbr, fij, wet, ahead):
     """Remove the velocity into a wall of free-surface particles, in place (relative to the
     walls' velocity wall_vel, zero but for the inflow buffer).
 
@@ -228,7 +254,13 @@ def stop_free_particles(vel, wall_vel, pos, free, is_fluid, indptr, nbr, fij):
     tests/stability's stream-into-a-levee reach 5.2 m/s inside that test's 0.45 s.
     On the 28 long 2-D cases of benchmarks/stability_long.py: 15 hold (15 before), 9 within
     the suite's bounds (9); which of the violent ones hold changes even with the order of
-    the sums (14 hold with the relative velocity summed pair by pair)."""
+    the sums (14 hold with the relative velocity summed pair by pair).
+
+    Both stops act only where a wall lies across the way (wall_ahead, within `ahead` of the
+    ray along the stopped direction): in a one-row channel the walls above and below sum to a
+    gradient along it wherever more of the channel lies ahead than behind, and stopping that
+    took the front's velocity down the channel; the 1.5 dx opening of tests/stability clogged.
+    (wet is only passed through to wall_ahead: all walls count here, dry ones too.)"""
     n, dim = pos.shape
     for i in nb.prange(n):
         if not free[i]:
@@ -253,11 +285,16 @@ def stop_free_particles(vel, wall_vel, pos, free, is_fluid, indptr, nbr, fij):
         if norm == 0.0:
             continue
         un /= norm
-        if un < 0.0:
+        into = s / norm
+        if un < 0.0 and wall_ahead(i, into, pos, is_fluid, wet, 0.0, indptr, nbr, ahead):
             for a in range(dim):
-                vel[i, a] += un * s[a] / norm
+                vel[i, a] += un * into[a]
         for a in range(dim):  # then axis by axis (docstring): an edge's two faces apart
             if abs(s[a]) < AXIS_SHARE * norm:
+                continue
+            into[:] = 0.0
+            into[a] = np.sign(s[a])
+            if not wall_ahead(i, into, pos, is_fluid, wet, 0.0, indptr, nbr, ahead):
                 continue
             u_rel = vel[i, a] - sw[a] / s[a]  # along a, relative to the walls, weighted
             if u_rel * s[a] > 0.0:  # s_a points into the walls

@@ -70,6 +70,30 @@ def test_a_gap_inside_the_water_is_not_surface() -> None:
     assert not free[beside].any()
 
 
+def test_the_front_of_water_in_a_one_row_channel_is_surface() -> None:
+    # Water behind a barrier fills the entrance of a channel one row high through it (walls
+    # above and below, as in tests/stability/test_flows.py's 1.5 dx opening); the front
+    # particle is 0.6 dx ahead of the one behind it, as the row packs there. Its fluid fraction
+    # is 0.92, so the umbrella decides: the channel's walls lie in it, beside the normal, and
+    # do not cover the front (they did before walls had to be across the normal, and the row
+    # clogged).
+    h = 1.2 * DX
+    water = [(x + 0.5, z + 0.5) for x in range(-10, 0) for z in range(-6, 8)]
+    water += [(0.5, 0.5), (1.1, 0.5)]
+    barrier = [(x + 0.5, z + 0.5) for x in range(4) for z in [*range(-9, 0), *range(1, 10)]]
+    floor = [(x + 0.5, z + 0.5) for x in range(-13, 4) for z in (-9, -8, -7)]
+    pos = np.array(water + barrier + floor) * DX
+    is_wall = np.arange(len(pos)) >= len(water)
+    grid = CellGrid.covering(pos.min(0), pos.max(0), 3 * h)
+    nbrs = find_neighbours(pos, grid, h, 1000.0 * DX ** 2, is_wall)
+    rho_lattice = lattice_density(2, DX, h, 1000.0)
+    free = detect(pos, nbrs.rho, nbrs.rho_wall, ~is_wall, BETA, rho_lattice, nbrs.indptr,
+                  nbrs.nbr, nbrs.fij, is_wall.astype(float), DX)
+    front = len(water) - 1
+    assert SCAN_FROM <= fluid_fraction(nbrs.rho, nbrs.rho_wall, rho_lattice)[front] < BETA
+    assert free[front]
+
+
 def _jumbled(dim: int, amplitude: float) -> tuple[np.ndarray, np.ndarray]:
     """A lattice 16 wide and 12 deep, each particle moved by up to amplitude dx each way."""
     lattice = _lattice(dim, 16, JUMBLED_ROWS)

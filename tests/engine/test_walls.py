@@ -1,9 +1,12 @@
-"""The contact stop of engine.walls: fluid touching a wall loses only its motion into it."""
+"""The stops of engine.walls: fluid touching a wall loses only its motion into it, and a
+free-surface particle its motion into a wall across its way, not along a channel between
+walls."""
 
 import numpy as np
 import pytest
 
-from engine.walls import CONTACT, stop_at_contact
+from engine.kernel import kernel_f
+from engine.walls import AHEAD, CONTACT, stop_at_contact, stop_free_particles
 
 DX = 0.01
 
@@ -53,3 +56,50 @@ def test_in_a_corner_no_motion_into_either_wall_is_left(velocity: list[float]) -
     for wall in ([0.5 * DX, -0.5 * DX], [-0.5 * DX, 0.5 * DX]):
         assert np.dot(v, np.array(wall) - p) <= 1e-9 * np.linalg.norm(velocity)
     assert np.linalg.norm(v) <= np.linalg.norm(velocity)
+
+
+H = 1.2 * DX  # the engine's default smoothing length
+
+
+def _stop_free(fluid: list[float], velocity: list[float], wall: list[tuple[float, float]]):
+    """One free-surface fluid particle among the given wall particles, after the free stop."""
+    pos = np.array([fluid, *wall])
+    is_fluid = np.zeros(len(pos), dtype=bool)
+    is_fluid[0] = True
+    vel = np.zeros_like(pos)
+    vel[0] = velocity
+    indptr, nbr = _csr(pos, 3 * H)
+    r = np.linalg.norm(pos[np.repeat(np.arange(len(pos)), np.diff(indptr))] - pos[nbr], axis=1)
+    fij = np.array([kernel_f(x, H, 2) for x in r])
+    stop_free_particles(vel, np.zeros_like(vel), pos, is_fluid, is_fluid, indptr, nbr, fij,
+                        np.ones(len(pos)), AHEAD * DX)
+    return vel[0]
+
+
+def _channel(start: int, end: int) -> list[tuple[float, float]]:
+    """Walls three layers thick under y = 0 and over y = dx: a channel one row high along x."""
+    return [((k + 0.5) * DX, y * DX) for k in range(start, end)
+            for y in (-2.5, -1.5, -0.5, 1.5, 2.5, 3.5)]
+
+
+def test_a_free_particle_keeps_its_motion_along_a_one_row_channel() -> None:
+    # More wall ahead than behind: the walls' summed gradient points along the channel, but no
+    # wall is across the way. (Stopped by it before, the row in the 1.5 dx opening of
+    # tests/stability/test_flows.py clogged.)
+    walls = _channel(-2, 8)
+    np.testing.assert_array_equal(_stop_free([0.5 * DX, 0.5 * DX], [1.0, 0.0], walls),
+                                  [1.0, 0.0])
+
+
+def test_a_free_particle_loses_its_motion_into_a_wall_across_the_channel() -> None:
+    walls = _channel(-2, 4) + [((k + 0.5) * DX, (y + 0.5) * DX) for k in (4, 5, 6)
+                               for y in range(-3, 4)]
+    np.testing.assert_allclose(_stop_free([2.5 * DX, 0.5 * DX], [1.0, 0.0], walls), [0.0, 0.0],
+                               atol=1e-12)
+
+
+def test_a_free_particle_loses_its_motion_into_the_floor_and_keeps_it_along() -> None:
+    floor = [((k + 0.5) * DX, -(y + 0.5) * DX) for k in range(-4, 5) for y in range(3)]
+    v = _stop_free([0.3 * DX, 0.9 * DX], [0.4, -1.0], floor)
+    assert 0.0 <= v[1] < 1e-3  # the summed normal is a little oblique off the floor's centre
+    assert v[0] == pytest.approx(0.4, abs=1e-3)

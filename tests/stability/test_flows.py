@@ -2,11 +2,10 @@
 slope, water squeezed through an opening narrower than the kernel support, a surge against a
 levee thinner than the support. Every step is checked (tests/stability/invariants.py).
 
-All pass but one strict xfail (the flow through a one-row opening clogs, see there). Until
-the fluid contact stop (engine.collisions) the impact at h = dx, both sheets up the 1:10 slope
-and the surge against the one-spacing levee left their bounds (kept as strict xfails; the step
-where each failed is in its comment). benchmarks/stability_long.py runs these
-cases longer and harder, also from jittered lattices.
+Until the fluid contact stop (engine.collisions) the impact at h = dx, both sheets up the 1:10
+slope and the surge against the one-spacing levee left their bounds (they were strict xfails;
+the step where each failed is in its comment). benchmarks/stability_long.py runs these cases
+longer and harder, also from jittered lattices.
 """
 
 from __future__ import annotations
@@ -14,7 +13,6 @@ from __future__ import annotations
 import functools
 
 import numpy as np
-import pytest
 
 from engine.particles import FLUID
 from engine.validation import dam_break
@@ -120,17 +118,18 @@ def test_water_squeezed_through_an_opening_narrower_than_the_support() -> None:
     print(monitor.summary())
 
 
-@pytest.mark.xfail(strict=True, reason="the row in the opening clogs: the umbrella scan finds the "
-                   "channel's walls, so the particle left at its entrance is not free surface "
-                   "and the PPE holds it at the column's pressure (docs/engine.md, Not done)")
 def test_water_keeps_flowing_through_an_opening_narrower_than_the_support() -> None:
     # The column's head (0.067 m) drives a jet of about sqrt(2 g H) = 1.1 m/s: the water should
-    # keep coming through. With the symmetric gradient and its lagged reference (before
-    # engine.operators' difference form) 13 particles were beyond the barrier at 0.5 s (the jet
-    # at 1.3 m/s; what in the lagged term drove it was not traced); now the row that started
-    # in the opening leaves it (5 particles by 0.3 s) and none follows.
+    # keep coming through. It clogged once the gradient took its difference form
+    # (engine.operators: 5 particles by 0.3 s, none after), as no pressure of its own pushed a
+    # surface that was not flagged: the channel's walls, beside the front's normal, covered it
+    # in the umbrella scan (engine.free_surface), and their gradient, summed along the
+    # channel, stopped a flagged front there (engine.walls.stop_free_particles). Both now
+    # count a wall only across the way. Measured: 9 particles past the barrier by 0.3 s, 10 by
+    # 0.5 s (13 with the symmetric gradient); the jet at 0.25-0.35 m/s, a third of the head's,
+    # as the front, packed against the particle behind it, flickers in and out of the surface.
     sim, _ = _squeezed()
-    assert _passed_the_barrier(sim) > 5  # the water went through (13 by 0.5 s before)
+    assert _passed_the_barrier(sim) > 5
 
 
 def test_surge_against_a_levee_one_spacing_thick() -> None:
