@@ -19,10 +19,13 @@ flagged for single steps from 6.3 s (theta 0.947), kicked its neighbours to 0.5-
 surface only if nothing lies over it: no fluid particle and no wall wetter than OCCUPIED in
 the umbrella (Marrone et al. 2010) over its outward normal, the region within 4/3 dx of the
 point 4/3 dx out along the normal. Beyond a gap there is water; beyond a surface there is none.
-A wall counts there only across the normal, within AHEAD dx of its line (engine.walls): the
-walls above and below the front of water in a one-row channel are beside it, and counted
-they hid that front, so it kept the pressure of the water behind and the channel clogged
-(tests/stability/test_flows.py).
+A wall beside the normal (AHEAD dx or more from its line, engine.walls) counts there only if
+the walls beside it are on one side: the walls above and below the front of water in a
+one-row channel are on both, and counted they hid that front, so it kept the pressure of the
+water behind and the channel clogged (tests/stability/test_flows.py). (Not counting any wall
+beside the line made a particle one row under the surface at a side wall surface where the
+top-row particle beside the wall had moved 0.7 dx off: 2 of 4 still tanks of
+benchmarks/stability_long.py jittered by 0.01 dx left their speed bound.)
 Under SCAN_FROM a particle is surface without the scan (the outermost row of a level surface
 has 0.78): a deeper gap, flagged, is pulled shut by its p = 0, and nothing else closes a gap
 in thin water (alpha is 0 in the Monai scenes, and shifting leaves water within a support of
@@ -104,7 +107,11 @@ def _covered(pos, is_fluid, candidate, indptr, nbr, fij, wet, scan, ahead):
     n: the region within `scan` of T = x_i + scan n, a diamond
     |n.(x - T)| + |x_t| < scan near i, a disc beyond sqrt(2) scan (Marrone et al. 2010).
     Interior disorder (a gap beside a particle, a jumbled row at the foot of a step) lowers
-    the density as much as a surface does, but water lies beyond the gap."""
+    the density as much as a surface does, but water lies beyond the gap.
+    Walls in the umbrella beside the normal's line (`ahead` or more from it) cover i only if
+    they lie on one side of it (a side wall next to water with a gap beside it); on opposite
+    sides (the walls above and below a channel: the sum of their unit directions across the
+    line under half their count) the way between them is open."""
     n, dim = pos.shape
     out = np.zeros(n, dtype=np.bool_)
     near2 = 2.0 * scan * scan
@@ -114,6 +121,8 @@ def _covered(pos, is_fluid, candidate, indptr, nbr, fij, wet, scan, ahead):
         inward, found = _inward(i, pos, is_fluid, indptr, nbr, fij, wet, dim)
         if not found:
             continue
+        beside = np.zeros(dim)  # sum of the unit vectors across the line to walls beside it
+        count = 0
         for k in range(indptr[i], indptr[i + 1]):
             j = nbr[k]
             if j == i or not (is_fluid[j] or wet[j] >= OCCUPIED):
@@ -125,15 +134,20 @@ def _covered(pos, is_fluid, candidate, indptr, nbr, fij, wet, scan, ahead):
                 r2 += d * d
                 along -= d * inward[a]
             across = np.sqrt(max(r2 - along * along, 0.0))
-            if not is_fluid[j] and across >= ahead:
-                continue  # a wall beside the normal, not across it (a channel's walls)
             if r2 < near2:
                 inside = abs(along - scan) + across < scan
             else:
                 inside = r2 - 2.0 * scan * along + scan * scan < scan * scan
-            if inside:
+            if not inside:
+                continue
+            if is_fluid[j] or across < ahead:
                 out[i] = True
                 break
+            for a in range(dim):
+                beside[a] += (pos[j, a] - pos[i, a] + along * inward[a]) / across
+            count += 1
+        if not out[i] and count > 0:
+            out[i] = np.sqrt(np.sum(beside * beside)) >= 0.5 * count
     return out
 
 
