@@ -59,6 +59,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from engine.neighbours import along_and_dist2
 from engine.walls import AHEAD
 
 SCAN = 4.0 / 3.0  # the umbrella's size, in spacings (Marrone et al. 2010 with h = 4/3 dx)
@@ -127,12 +128,8 @@ def _covered(pos, is_fluid, candidate, indptr, nbr, fij, wet, scan, ahead):
             j = nbr[k]
             if j == i or not (is_fluid[j] or wet[j] >= OCCUPIED):
                 continue
-            r2 = 0.0
-            along = 0.0  # x_ji . n
-            for a in range(dim):
-                d = pos[j, a] - pos[i, a]
-                r2 += d * d
-                along -= d * inward[a]
+            along, r2 = along_and_dist2(pos, i, j, inward)
+            along = -along  # x_ji . n
             across = np.sqrt(max(r2 - along * along, 0.0))
             if r2 < near2:
                 inside = abs(along - scan) + across < scan
@@ -203,12 +200,7 @@ def _row_gap(i, inward, pos, is_fluid, indptr, nbr, dx):
         j = nbr[k]
         if j == i or not is_fluid[j]:
             continue
-        along = 0.0
-        r2 = 0.0
-        for a in range(pos.shape[1]):
-            d = pos[j, a] - pos[i, a]
-            along += d * inward[a]
-            r2 += d * d
+        along, r2 = along_and_dist2(pos, i, j, inward)
         if along < 0.5 * dx:
             continue
         if r2 - along * along < 0.25 * dx * dx and along < best:

@@ -87,6 +87,18 @@ def dist2(pos, i, j):
 
 
 @nb.njit(cache=True, inline="always")
+def along_and_dist2(pos, i, j, direction):
+    """(x_j - x_i) . direction and the squared distance between particles i and j."""
+    along = 0.0
+    r2 = 0.0
+    for a in range(pos.shape[1]):
+        d = pos[j, a] - pos[i, a]
+        along += d * direction[a]
+        r2 += d * d
+    return along, r2
+
+
+@nb.njit(cache=True, inline="always")
 def offset_cell(center, off, shape, rings):
     """Linear index of the off-th cell of the (2 rings + 1)^d block around the cell with
     linear index `center` (x fastest), or -1 where that cell is outside the grid."""

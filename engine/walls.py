@@ -66,7 +66,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from engine.neighbours import dist2
+from engine.neighbours import along_and_dist2, dist2
 
 # Distance (in dx) from a wall particle's centre below which a fluid particle is in contact
 # (stop_at_contact); at rest the nearest wall particle is exactly dx away.
@@ -101,12 +101,7 @@ def wall_ahead(i, direction, pos, is_fluid, wet, least_wet, indptr, nbr, reach):
         j = nbr[k]
         if is_fluid[j] or wet[j] < least_wet:
             continue
-        along = 0.0
-        r2 = 0.0
-        for a in range(pos.shape[1]):
-            d = pos[j, a] - pos[i, a]
-            along += d * direction[a]
-            r2 += d * d
+        along, r2 = along_and_dist2(pos, i, j, direction)
         if along > 0.0 and r2 - along * along < reach * reach:
             return True
     return False
