@@ -104,6 +104,13 @@ class Viscosity(_Strict):
     smagorinsky: float = Field(default=0.12, gt=0, le=0.5, description="C_s of the sps model")
 
 
+class WallFriction(_Strict):
+    """The shear of the boundary layer on the water next to walls, from the law of the wall over
+    a smooth wall (engine.effects.wall_friction); walls are free-slip without it."""
+
+    law: Literal["smooth"] = "smooth"
+
+
 class Solitary(_Strict):
     """A solitary wave of the given amplitude on still water of the given depth, its crest at
     the inflow side at time `crest_time`."""
@@ -186,6 +193,7 @@ class LeveeFailure(_Strict):
 
 class Effects(_Strict):
     viscosity: Viscosity | None = None
+    wall_friction: WallFriction | None = None
     inflow: Inflow | None = None
     gauges: Gauges | None = None
     loads: Loads | None = None

@@ -14,6 +14,7 @@ from typing import Any
 
 _MODULES = (
     ("viscosity", "engine.effects.viscosity", "Viscosity"),
+    ("wall_friction", "engine.effects.wall_friction", "WallFriction"),
     ("inflow", "engine.effects.inflow", "Inflow"),
     ("outflow", "engine.effects.outflow", "Outflow"),
     ("levee_failure", "engine.effects.levee_failure", "LeveeFailure"),

@@ -36,7 +36,7 @@ T_MAX = 3.0
 
 
 def scene(width_over_dx: int, *, alpha: float | str = 0.0, h_over_dx: float = 1.2,
-          rtol: float = 1e-6) -> Scene:
+          rtol: float = 1e-6, wall_friction: bool = False) -> Scene:
     t_end = (T_MAX + 0.2) / math.sqrt(2 * G / A)
     return Scene.model_validate({
         "version": 1, "name": f"dam-break-mm-{width_over_dx}", "dimensions": 2,
@@ -44,7 +44,8 @@ def scene(width_over_dx: int, *, alpha: float | str = 0.0, h_over_dx: float = 1.
         "fluid": {"boxes": [{"min": [0, 0], "max": [A, 2 * A]}]},
         "dx": A / width_over_dx, "h_over_dx": h_over_dx, "duration": t_end,
         "time_step": {"cfl": 0.25, "max": 0.001}, "alpha": alpha,
-        "effects": {"viscosity": {"model": "laminar", "nu": 1e-6}},
+        "effects": {"viscosity": {"model": "laminar", "nu": 1e-6},
+                    **({"wall_friction": {}} if wall_friction else {})},
         "solver": {"rtol": rtol},
         "outputs": {"frames": [], "images": False},
     })

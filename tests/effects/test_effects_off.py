@@ -15,7 +15,8 @@ from engine.scene import load_scene
 from tests.engine.conftest import tank
 
 CORE_PHASES = {"neighbours", "sums", "ppe_assembly", "ppe_solve", "shifting", "update", "output"}
-EFFECT_MODULES = ("viscosity", "inflow", "outflow", "levee_failure", "gauges", "loads")
+EFFECT_MODULES = ("viscosity", "wall_friction", "inflow", "outflow", "levee_failure", "gauges",
+                  "loads")
 
 
 def _frames(path) -> list[dict[str, np.ndarray]]:

@@ -1,0 +1,133 @@
+"""Wall friction: the shear stress of the boundary layer on the water next to a wall, from the
+law of the wall over a smooth wall (Spalding 1961, kappa = 0.41, B = 5.2; a wall function as in
+the k-epsilon SPH of Leroy et al. 2014), with no constant fitted to any case.
+
+Why: the walls are otherwise free-slip (the viscous term has no wall neighbours), and the
+laminar viscosity of water gives next to no drag at the engine's spacings. A surge over a dry
+bed is slowed in the laboratory by the turbulent shear at its bed: without it the Martin &
+Moyce front converged towards a faster front than the laboratory's as dx fell
+(docs/engine.md). The boundary layer is far thinner than a spacing, so it is not resolved but
+modelled: the particle at distance y from the wall's face (y < dx: the first row) with speed U
+along the wall has the friction velocity u_tau of Spalding's law
+    y+ = u+ + e^(-kappa B) [e^(kappa u+) - 1 - kappa u+ - (kappa u+)^2 / 2 - (kappa u+)^3 / 6],
+    y+ = y u_tau / nu, u+ = U / u_tau,
+which is the viscous sublayer (u+ = y+, the laminar no-slip shear nu U / y) near the wall and
+the log law beyond. The stress rho u_tau^2 acts on the particle's share of the wall, dx^(d-1),
+so it decelerates the particle's mass rho dx^d along the wall by u_tau^2 / dx, applied in the
+predictor and capped at U dt (friction stops the particle, it never turns it back).
+
+The wall's face is dx / 2 outside the centres of its outermost particles (the lattice's
+envelope, engine.particles); its outward normal is that of the walls' kernel-gradient sum.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numba as nb
+import numpy as np
+
+from engine.effects import Effect, StepContext
+
+if TYPE_CHECKING:
+    from engine.particles import ParticleSet
+    from engine.scene import Scene
+    from engine.simulation import Simulation
+
+KAPPA = 0.41
+B = 5.2
+BISECTIONS = 60  # on log u_tau: 2^-60 of the bracket, far below round-off of the stress
+WATER_NU = 1e-6  # m^2/s
+NEAREST_Y = 0.25  # in dx: a particle pressed closer to the face is taken this far from it
+
+
+@nb.njit(cache=True, inline="always")
+def spalding_y_plus(u_plus: float) -> float:
+    k = KAPPA * u_plus
+    return u_plus + math.exp(-KAPPA * B) * (math.exp(k) - 1.0 - k - k * k / 2.0 - k * k * k / 6.0)
+
+
+@nb.njit(cache=True)
+def friction_velocity(speed: float, y: float, nu: float) -> float:
+    """u_tau from Spalding's law for a speed `speed` at distance y from a smooth wall."""
+    if speed <= 0.0:
+        return 0.0
+    # y+ - Spalding(u+) rises with u_tau; the root lies between the log law's far end and the
+    # viscous sublayer's u_tau = sqrt(nu U / y), whichever is larger, doubled.
+    lo = math.log(1e-12 * speed)
+    hi = math.log(2.0 * max(speed, math.sqrt(nu * speed / y)))
+    for _ in range(BISECTIONS):
+        mid = 0.5 * (lo + hi)
+        u_tau = math.exp(mid)
+        if y * u_tau / nu > spalding_y_plus(speed / u_tau):
+            hi = mid
+        else:
+            lo = mid
+    return math.exp(0.5 * (lo + hi))
+
+
+@nb.njit(cache=True, parallel=True)
+def apply_friction(ustar, pos, is_fluid, indptr, nbr, fij, dx, nu, dt):
+    """Decelerate, in place, the first row of fluid along each wall (module docstring);
+    returns the largest u_tau."""
+    n, dim = pos.shape
+    largest = np.zeros(n)
+    for i in nb.prange(n):
+        if not is_fluid[i]:
+            continue
+        s = np.zeros(dim)  # sum_w grad_i W_iw: points into the walls
+        for k in range(indptr[i], indptr[i + 1]):
+            j = nbr[k]
+            if is_fluid[j]:
+                continue
+            for a in range(dim):
+                s[a] += fij[k] * (pos[i, a] - pos[j, a])
+        norm = np.sqrt(np.sum(s * s))
+        if norm == 0.0:
+            continue
+        out = -s / norm
+        y = np.inf  # from the wall's face: the nearest wall centre along the normal, less dx / 2
+        for k in range(indptr[i], indptr[i + 1]):
+            j = nbr[k]
+            if is_fluid[j]:
+                continue
+            along = 0.0
+            for a in range(dim):
+                along += (pos[i, a] - pos[j, a]) * out[a]
+            if along > 0.0:
+                y = min(y, along - 0.5 * dx)
+        if y >= dx:
+            continue
+        y = max(y, NEAREST_Y * dx)
+        un = 0.0
+        for a in range(dim):
+            un += ustar[i, a] * out[a]
+        tangential = ustar[i] - un * out
+        speed = np.sqrt(np.sum(tangential * tangential))
+        if speed == 0.0:
+            continue
+        u_tau = friction_velocity(speed, y, nu)
+        slow = min(dt * u_tau * u_tau / dx, speed)
+        for a in range(dim):
+            ustar[i, a] -= slow * tangential[a] / speed
+        largest[i] = u_tau
+    return largest.max() if n else 0.0
+
+
+class WallFriction(Effect):
+    name = "wall_friction"
+
+    def __init__(self, scene: Scene, particles: ParticleSet | None = None) -> None:
+        self.dx = scene.dx
+        # The wall layer's viscosity is water's, also in a scene without the viscous term.
+        self.nu = scene.nu or WATER_NU
+        self._u_tau_max = 0.0
+
+    def predict(self, sim: Simulation, ctx: StepContext) -> None:
+        nb_ = ctx.nbrs
+        self._u_tau_max = float(apply_friction(ctx.ustar, ctx.pos, ctx.is_fluid, nb_.indptr,
+                                               nb_.nbr, nb_.fij, self.dx, self.nu, ctx.dt))
+
+    def values(self, sim: Simulation) -> dict[str, float]:
+        return {"friction_velocity_max": self._u_tau_max}
