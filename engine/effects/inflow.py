@@ -1,7 +1,10 @@
 """The inflow effect: water entering through one side of the domain from a buffer zone.
 
 The buffer is the strip of full kernel width L (scene.wall_layers * dx) outside the inflow side,
-filled with particles on the scene lattice from the bed up to the prescribed surface z_s(t).
+filled with particles on the scene lattice from the bed up to the prescribed surface z_s(t);
+a piston (the record gives the velocity) goes on over the surface to the domain's top, a
+paddle whose rows above the water are dry walls, so that a wave coming back is reflected and
+does not spill over it into the strip (_lattice_buffer).
 Buffer particles (kind BUFFER) are walls that move with the prescribed velocity u(t) normal to
 the side: the wall condition (engine.walls: mirrored hydrostatic pressure, the relative
 velocity in the divergence) makes the buffer a piston that pushes the water inside, and the
@@ -254,9 +257,11 @@ class Inflow(Effect):
         last = math.floor((s + self.length) / self.dx - 0.5 + 1e-9)  # xi_c >= -L
         return np.arange(self._first_column(s), last + 1)
 
-    def _particles(self, columns: np.ndarray, s: float, eta: float) -> np.ndarray:
-        """Lattice particles of the given columns, from the bed to the surface eta."""
-        surface = self.base + eta
+    def _particles(self, columns: np.ndarray, s: float, eta: float, *,
+                   paddle: bool = False) -> np.ndarray:
+        """Lattice particles of the given columns, from the bed to the surface eta, or with
+        paddle to the domain's top."""
+        surface = np.full_like(self.base, np.inf) if paddle else self.base + eta
         pts = []
         for j in range(len(self.bed)):
             levels = self.levels[(self.levels > self.bed[j]) & (self.levels < surface[j])]
@@ -371,9 +376,15 @@ class Inflow(Effect):
         return True
 
     def _lattice_buffer(self, s: float, eta: float, held: np.ndarray) -> np.ndarray:
-        """Particles of the buffer's lattice columns: those of the strip that are not held."""
+        """Particles of the buffer's lattice columns: those of the strip that are not held.
+        A piston (the record gives the velocity) is a paddle to the domain's top: the rows
+        above the water are dry walls (engine.walls) until the water rises along them. Filled
+        only to the surface, a wave coming back to a piston at rest spilled over it into the
+        strip and was taken out: 19 % of a 1 cm pulse at dx 7.5 mm
+        (benchmarks/input_reflection.py)."""
         columns = self._columns(s)
-        return self._particles(columns[~np.isin(columns, held)], s, eta)
+        return self._particles(columns[~np.isin(columns, held)], s, eta,
+                               paddle=not self.record.surface_only)
 
     def _replace_buffer(self, sim: Simulation, emitted: np.ndarray) -> None:
         st, mine = sim.state, sim.state.effects[self.name]

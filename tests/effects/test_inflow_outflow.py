@@ -11,10 +11,12 @@ from pydantic import ValidationError
 
 from engine.effects.inflow import Inflow, _Record
 from engine.errors import SceneError
+from engine.neighbours import find_neighbours
 from engine.particles import BUFFER, FLUID, build_particles
 from engine.runner import run
 from engine.scene import load_scene
 from engine.simulation import Simulation, State
+from engine.walls import wet_walls
 
 G = 9.81
 
@@ -89,7 +91,10 @@ def test_buffer_is_rebuilt_from_time_alone():
     sim = Simulation(scene, State.at_rest(particles), alpha=0.0, particles=particles,
                      effects=[inflow])
     buffer0 = sim.state.position[sim.state.kind == BUFFER]
-    assert len(buffer0) == 5 * scene.wall_layers  # 0.1 m / 0.02 m levels, full kernel width
+    # A paddle of full kernel width to the domain's top (0.3 m / 0.02 m levels); 0.1 m / 0.02 m
+    # of them under the surface.
+    assert len(buffer0) == 15 * scene.wall_layers
+    assert np.count_nonzero(buffer0[:, 1] < 0.1) == 5 * scene.wall_layers
     assert np.all(buffer0[:, 0] < 0) and np.all(buffer0[:, 0] >= -scene.support)
     s = inflow.record.travelled(0.013)
     assert s == pytest.approx(2.0 * 0.013, rel=1e-9)
@@ -110,12 +115,42 @@ def test_buffer_fills_to_the_level_the_lattice_holds():
         "still_water_level": 5.4 * dx, "dx": dx, "duration": 0.1,
         "effects": {"inflow": {"side": "-x", "height": 0.004, "velocity": 0.0}}})
     particles = build_particles(scene)
-    sim = Simulation(scene, State.at_rest(particles), alpha=0.0, particles=particles)
-    st = sim.state
-    rows = np.unique(np.round(st.position[st.kind == BUFFER, 1] / dx - 0.5))
+    inflow = Inflow(scene, particles)
+    emitted = inflow._particles(np.arange(3), 0.0, inflow.record.eta(0.0))  # a column's rows
+    rows = np.unique(np.round(emitted[:, 1] / dx - 0.5))
     assert rows.tolist() == list(range(5))
-    water_rows = np.unique(np.round(st.position[st.kind == FLUID, 1] / dx - 0.5))
+    water_rows = np.unique(np.round(particles.position[particles.kind == FLUID, 1] / dx - 0.5))
     assert water_rows.tolist() == rows.tolist()
+
+
+def test_a_piston_is_a_paddle_to_the_top_and_its_rows_over_the_water_are_dry():
+    # With the velocity given the buffer is a piston: its columns go on over the water to the
+    # domain's top, so that a wave coming back does not spill over it; those rows are dry
+    # walls (engine.walls: a spacing or more above the water next to them), so water at rest
+    # does not see them. Given the surface alone, the buffer stops at the surface.
+    dx = 0.02
+    base = {"dimensions": 2, "domain": {"min": [0, 0], "max": [0.8, 0.3]},
+            "fluid": {"boxes": [{"min": [0, 0], "max": [0.8, 0.1]}]}, "still_water_level": 0.1,
+            "dx": dx, "duration": 0.1}
+    piston = load_scene({**base, "effects": {"inflow": {"side": "-x", "series": [
+        [0, 0, 0], [1, 0, 0]]}}})
+    particles = build_particles(piston)
+    sim = Simulation(piston, State.at_rest(particles), alpha=0.0, particles=particles)
+    buffer = sim.state.kind == BUFFER
+    levels = np.unique(np.round(sim.state.position[buffer, 1] / dx - 0.5))
+    assert levels.tolist() == list(range(15))
+    n = len(sim.state.kind)
+    nbrs = find_neighbours(sim.state.position[:n], sim.grid, sim.h, sim.mass,
+                           sim.state.kind[:n] != FLUID)
+    wet = wet_walls(sim.state.position[:n], sim.state.kind[:n] == FLUID, nbrs.indptr, nbrs.nbr,
+                    sim.wet_reach, sim.down, sim.wet_ramp)
+    over = buffer[:n] & (sim.state.position[:n, 1] > 0.1 + dx)
+    assert over.any() and not wet[over].any()
+    surface_only = load_scene({**base, "effects": {"inflow": {"side": "-x", "series": [
+        [0, 0], [1, 0]]}}})
+    particles = build_particles(surface_only)
+    sim = Simulation(surface_only, State.at_rest(particles), alpha=0.0, particles=particles)
+    assert sim.state.position[sim.state.kind == BUFFER, 1].max() < 0.1
 
 def test_input_records_follow_long_wave_theory(tmp_path):
     base = {"dimensions": 2, "domain": {"min": [0, 0], "max": [2, 0.4]},

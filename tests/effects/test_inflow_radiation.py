@@ -129,11 +129,16 @@ def test_the_pulse_at_a_finer_spacing_meets_the_far_wall_calmly(give_velocity):
     # engine.operators' difference form), fluid near the bed a few spacings from the far wall
     # was kicked to 1-5 m/s as the pulse reached it (58 m/s without the watchdog), from a
     # period-2 oscillation of the pressure there (the linearised step's eigenvalue -1.2,
-    # benchmarks/linear_step.py). Measured now: 0.21 / 0.36 m/s at most, surface alone /
-    # velocity given (the pulse itself moves at 0.1 m/s, the buffer's edge faster).
+    # benchmarks/linear_step.py). Measured now: 0.21 / 0.20 m/s at most, surface alone /
+    # velocity given (the pulse itself moves at 0.1 m/s, the buffer's edge faster). The
+    # piston at rest keeps what it brought (0.94: the record ends with 0.3 of a column still
+    # in the buffer): filled only to the surface, the returning wave spilled over it and
+    # 0.19 of the pulse was taken out (engine.effects.inflow, the paddle).
     left, fastest, _ = _pulse_through_the_basin(0.0075, give_velocity)
     assert fastest < 0.5
-    if not give_velocity:
+    if give_velocity:
+        assert 0.9 <= left <= 1.1
+    else:
         assert left <= 0.15
 
 
