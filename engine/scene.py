@@ -105,10 +105,11 @@ class Viscosity(_Strict):
 
 
 class WallFriction(_Strict):
-    """The shear of the boundary layer on the water next to walls, from the law of the wall over
-    a smooth wall (engine.effects.wall_friction); walls are free-slip without it."""
+    """The shear of the boundary layer on the water next to walls, from the law of the wall
+    (engine.effects.wall_friction); walls are free-slip without it."""
 
-    law: Literal["smooth"] = "smooth"
+    roughness: float = Field(default=0.0, ge=0, allow_inf_nan=False,
+                             description="equivalent sand-grain roughness k_s in m; 0: smooth")
 
 
 class Solitary(_Strict):

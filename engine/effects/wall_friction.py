@@ -1,6 +1,6 @@
 """Wall friction: the shear stress of the boundary layer on the water next to a wall, from the
-law of the wall over a smooth wall (Spalding 1961, kappa = 0.41, B = 5.2; a wall function as in
-the k-epsilon SPH of Leroy et al. 2014), with no constant fitted to any case.
+law of the wall (Spalding 1961, kappa = 0.41, B = 5.2; a wall function as in the k-epsilon
+SPH of Leroy et al. 2014), smooth or with a roughness height, no constant fitted to any case.
 
 Why: the walls are otherwise free-slip (the viscous term has no wall neighbours), and the
 laminar viscosity of water gives next to no drag at the engine's spacings. A surge over a dry
@@ -12,9 +12,15 @@ along the wall has the friction velocity u_tau of Spalding's law
     y+ = u+ + e^(-kappa B) [e^(kappa u+) - 1 - kappa u+ - (kappa u+)^2 / 2 - (kappa u+)^3 / 6],
     y+ = y u_tau / nu, u+ = U / u_tau,
 which is the viscous sublayer (u+ = y+, the laminar no-slip shear nu U / y) near the wall and
-the log law beyond. The stress rho u_tau^2 acts on the particle's share of the wall, dx^(d-1),
-so it decelerates the particle's mass rho dx^d along the wall by u_tau^2 / dx, applied in the
-predictor and capped at U dt (friction stops the particle, it never turns it back).
+the log law beyond. A rough wall (equivalent sand-grain roughness k_s) shifts the log law down
+by Delta B = ln(1 + 0.3 k_s+) / kappa (White 2006, after Cebeci & Bradshaw), k_s+ = k_s
+u_tau / nu, i.e. e^(-kappa B) above becomes (1 + 0.3 k_s+) e^(-kappa B): fully rough, u+ =
+ln(y / k_s) / kappa + 8.1 (Nikuradse's 8.5). y+ - Spalding(u+) still rises with u_tau, so
+one root. For terrain, Manning's n converts by Strickler's n = k_s^(1/6) / 21.1 (k_s in m):
+n = 0.025 (fields) is k_s = 0.02 m, n = 0.03 is 0.06 m.
+The stress rho u_tau^2 acts on the particle's share of the wall, dx^(d-1), so it decelerates
+the particle's mass rho dx^d along the wall by u_tau^2 / dx, applied in the predictor and
+capped at U dt (friction stops the particle, it never turns it back).
 
 The wall's face is dx / 2 outside the centres of its outermost particles (the lattice's
 envelope, engine.particles); its outward normal is that of the walls' kernel-gradient sum.
@@ -42,15 +48,20 @@ WATER_NU = 1e-6  # m^2/s
 NEAREST_Y = 0.25  # in dx: a particle pressed closer to the face is taken this far from it
 
 
+ROUGHNESS_SHIFT = 0.3  # Delta B = ln(1 + 0.3 k_s+) / kappa
+
+
 @nb.njit(cache=True, inline="always")
-def spalding_y_plus(u_plus: float) -> float:
+def spalding_y_plus(u_plus: float, ks_plus: float) -> float:
     k = KAPPA * u_plus
-    return u_plus + math.exp(-KAPPA * B) * (math.exp(k) - 1.0 - k - k * k / 2.0 - k * k * k / 6.0)
+    outer = (1.0 + ROUGHNESS_SHIFT * ks_plus) * math.exp(-KAPPA * B)
+    return u_plus + outer * (math.exp(k) - 1.0 - k - k * k / 2.0 - k * k * k / 6.0)
 
 
 @nb.njit(cache=True)
-def friction_velocity(speed: float, y: float, nu: float) -> float:
-    """u_tau from Spalding's law for a speed `speed` at distance y from a smooth wall."""
+def friction_velocity(speed: float, y: float, nu: float, roughness: float) -> float:
+    """u_tau from Spalding's law for a speed `speed` at distance y from a wall of the given
+    sand-grain roughness (0: smooth)."""
     if speed <= 0.0:
         return 0.0
     # y+ - Spalding(u+) rises with u_tau; the root lies between the log law's far end and the
@@ -60,7 +71,7 @@ def friction_velocity(speed: float, y: float, nu: float) -> float:
     for _ in range(BISECTIONS):
         mid = 0.5 * (lo + hi)
         u_tau = math.exp(mid)
-        if y * u_tau / nu > spalding_y_plus(speed / u_tau):
+        if y * u_tau / nu > spalding_y_plus(speed / u_tau, roughness * u_tau / nu):
             hi = mid
         else:
             lo = mid
@@ -68,7 +79,7 @@ def friction_velocity(speed: float, y: float, nu: float) -> float:
 
 
 @nb.njit(cache=True, parallel=True)
-def apply_friction(ustar, pos, is_fluid, indptr, nbr, fij, dx, nu, dt):
+def apply_friction(ustar, pos, is_fluid, indptr, nbr, fij, dx, nu, roughness, dt):
     """Decelerate, in place, the first row of fluid along each wall (module docstring);
     returns the largest u_tau."""
     n, dim = pos.shape
@@ -107,7 +118,7 @@ def apply_friction(ustar, pos, is_fluid, indptr, nbr, fij, dx, nu, dt):
         speed = np.sqrt(np.sum(tangential * tangential))
         if speed == 0.0:
             continue
-        u_tau = friction_velocity(speed, y, nu)
+        u_tau = friction_velocity(speed, y, nu, roughness)
         slow = min(dt * u_tau * u_tau / dx, speed)
         for a in range(dim):
             ustar[i, a] -= slow * tangential[a] / speed
@@ -122,12 +133,14 @@ class WallFriction(Effect):
         self.dx = scene.dx
         # The wall layer's viscosity is water's, also in a scene without the viscous term.
         self.nu = scene.nu or WATER_NU
+        self.roughness = scene.effects.wall_friction.roughness
         self._u_tau_max = 0.0
 
     def predict(self, sim: Simulation, ctx: StepContext) -> None:
         nb_ = ctx.nbrs
         self._u_tau_max = float(apply_friction(ctx.ustar, ctx.pos, ctx.is_fluid, nb_.indptr,
-                                               nb_.nbr, nb_.fij, self.dx, self.nu, ctx.dt))
+                                               nb_.nbr, nb_.fij, self.dx, self.nu,
+                                               self.roughness, ctx.dt))
 
     def values(self, sim: Simulation) -> dict[str, float]:
         return {"friction_velocity_max": self._u_tau_max}

@@ -8,7 +8,13 @@ import math
 import numpy as np
 import pytest
 
-from engine.effects.wall_friction import KAPPA, B, apply_friction, friction_velocity
+from engine.effects.wall_friction import (
+    KAPPA,
+    ROUGHNESS_SHIFT,
+    B,
+    apply_friction,
+    friction_velocity,
+)
 from engine.kernel import kernel_f
 from engine.validation import cases, dam_break
 from service.accuracy import DEFAULT_VALIDATION
@@ -22,17 +28,31 @@ def test_the_viscous_sublayer_is_the_laminar_shear() -> None:
     # y+ = 0.22: u+ = y+, so u_tau^2 = nu U / y, up to Spalding's correction
     # e^(-kappa B) (kappa u+)^4 / 24 to y+, 1.5e-6 of it here.
     speed, y = 0.01, 5e-6
-    u_tau = friction_velocity(speed, y, NU)
+    u_tau = friction_velocity(speed, y, NU, 0.0)
     assert u_tau ** 2 == pytest.approx(NU * speed / y, rel=4e-6)
 
 
 def test_far_from_the_wall_it_is_the_log_law() -> None:
     speed, y = 2.0, 0.05
-    u_tau = friction_velocity(speed, y, NU)
+    u_tau = friction_velocity(speed, y, NU, 0.0)
     y_plus = y * u_tau / NU
     assert y_plus > 3000
     # Spalding's law tends to the log law as e^(kappa u+) dominates its polynomial terms.
     assert speed / u_tau == pytest.approx(math.log(y_plus) / KAPPA + B, rel=2e-3)
+
+
+def test_a_fully_rough_wall_follows_nikuradse() -> None:
+    # Tsunami scale: 10 m/s at 2 m from ground of k_s = 0.02 m (Manning's n 0.025): k_s+ is
+    # about 1e4, fully rough, so u+ = ln(y / k_s) / kappa + B + ln(1 / 0.3) / kappa (8.1 for
+    # Nikuradse's 8.5), whatever the viscosity.
+    speed, y, ks = 10.0, 2.0, 0.02
+    u_tau = friction_velocity(speed, y, NU, ks)
+    assert ks * u_tau / NU > 5000
+    # (Spalding's sublayer terms, kept under the shifted law, add 0.1 to u+ = 19.4 here.)
+    expected = math.log(y / ks) / KAPPA + B + math.log(1 / ROUGHNESS_SHIFT) / KAPPA
+    assert speed / u_tau == pytest.approx(expected, rel=1e-2)
+    assert friction_velocity(speed, y, 10 * NU, ks) == pytest.approx(u_tau, rel=2e-3)
+    assert u_tau ** 2 > 3 * friction_velocity(speed, y, NU, 0.0) ** 2  # 3.7 x the smooth stress
 
 
 def _floor_and_water(velocity: list[float]):
@@ -54,10 +74,10 @@ def test_the_first_row_is_slowed_along_the_wall_by_u_tau_squared_over_dx() -> No
     pos, is_fluid, indptr, nbr, fij, vel = _floor_and_water([1.0, -0.1])
     before = vel.copy()
     dt = 1e-4
-    largest = apply_friction(vel, pos, is_fluid, indptr, nbr, fij, DX, NU, dt)
+    largest = apply_friction(vel, pos, is_fluid, indptr, nbr, fij, DX, NU, 0.0, dt)
     first = is_fluid & np.isclose(pos[:, 1], 0.5 * DX)
     second = is_fluid & np.isclose(pos[:, 1], 1.5 * DX)
-    u_tau = friction_velocity(1.0, 0.5 * DX, NU)
+    u_tau = friction_velocity(1.0, 0.5 * DX, NU, 0.0)
     assert largest >= u_tau
     centre = first & (np.abs(pos[:, 0]) < 2 * DX)  # the floor's ends tilt the normal
     np.testing.assert_allclose(vel[centre, 0], 1.0 - dt * u_tau ** 2 / DX, rtol=1e-9)
@@ -67,7 +87,7 @@ def test_the_first_row_is_slowed_along_the_wall_by_u_tau_squared_over_dx() -> No
 
 def test_friction_stops_a_particle_but_never_turns_it_back() -> None:
     pos, is_fluid, indptr, nbr, fij, vel = _floor_and_water([0.01, 0.0])
-    apply_friction(vel, pos, is_fluid, indptr, nbr, fij, DX, NU, 1e3)
+    apply_friction(vel, pos, is_fluid, indptr, nbr, fij, DX, NU, 0.0, 1e3)
     centre = is_fluid & np.isclose(pos[:, 1], 0.5 * DX) & (np.abs(pos[:, 0]) < 2 * DX)
     np.testing.assert_allclose(vel[centre], 0.0, atol=1e-12)
 
