@@ -289,7 +289,7 @@ class Simulation:
         collisions.stop_fluid_contacts(new_vel, pos, is_fluid, nbrs.indptr, nbrs.nbr,
                                        collisions.COLLISION * sc.dx)
         walls.stop_free_particles(new_vel, vel, pos, free, is_fluid, nbrs.indptr, nbrs.nbr,
-                                  nbrs.fij, wet, walls.AHEAD * sc.dx)
+                                  nbrs.fij, walls.AHEAD * sc.dx)
         walls.stop_at_contact(new_vel, vel, pos, is_fluid, nbrs.indptr, nbrs.nbr,
                               walls.CONTACT * sc.dx)
         shift = shifting.shift_vectors(pos, new_vel, is_fluid, near_surface, nbrs.indptr,

@@ -93,13 +93,13 @@ def mirror_jump(pos, rho_g, i, w):
 
 
 @nb.njit(cache=True, inline="always")
-def wall_ahead(i, direction, pos, is_fluid, wet, least_wet, indptr, nbr, reach):
-    """Whether a wall particle at least `least_wet` wet lies in i's support ahead along the unit
-    vector `direction`, within `reach` (AHEAD dx) of the ray from i: a wall across the way, not
-    one beside it (the walls above and below a channel sum to a gradient along it)."""
+def wall_ahead(i, direction, pos, is_fluid, indptr, nbr, reach):
+    """Whether a wall particle lies in i's support ahead along the unit vector `direction`,
+    within `reach` (AHEAD dx) of the ray from i: a wall across the way, not one beside it (the
+    walls above and below a channel sum to a gradient along it)."""
     for k in range(indptr[i], indptr[i + 1]):
         j = nbr[k]
-        if is_fluid[j] or wet[j] < least_wet:
+        if is_fluid[j]:
             continue
         along, r2 = along_and_dist2(pos, i, j, direction)
         if along > 0.0 and r2 - along * along < reach * reach:
@@ -219,7 +219,7 @@ def stop_at_contact(vel, wall_vel, pos, is_fluid, indptr, nbr, limit):
 
 
 @nb.njit(cache=True, parallel=True)
-def stop_free_particles(vel, wall_vel, pos, free, is_fluid, indptr, nbr, fij, wet, ahead):
+def stop_free_particles(vel, wall_vel, pos, free, is_fluid, indptr, nbr, fij, ahead):
     """Remove the velocity into a wall of free-surface particles, in place (relative to the
     walls' velocity wall_vel, zero but for the inflow buffer).
 
@@ -255,7 +255,7 @@ def stop_free_particles(vel, wall_vel, pos, free, is_fluid, indptr, nbr, fij, we
     ray along the stopped direction): in a one-row channel the walls above and below sum to a
     gradient along it wherever more of the channel lies ahead than behind, and stopping that
     took the front's velocity down the channel; the 1.5 dx opening of tests/stability clogged.
-    (wet is only passed through to wall_ahead: all walls count here, dry ones too.)"""
+    All walls count here, dry ones too."""
     n, dim = pos.shape
     for i in nb.prange(n):
         if not free[i]:
@@ -281,7 +281,7 @@ def stop_free_particles(vel, wall_vel, pos, free, is_fluid, indptr, nbr, fij, we
             continue
         un /= norm
         into = s / norm
-        if un < 0.0 and wall_ahead(i, into, pos, is_fluid, wet, 0.0, indptr, nbr, ahead):
+        if un < 0.0 and wall_ahead(i, into, pos, is_fluid, indptr, nbr, ahead):
             for a in range(dim):
                 vel[i, a] += un * into[a]
         for a in range(dim):  # then axis by axis (docstring): an edge's two faces apart
@@ -289,7 +289,7 @@ def stop_free_particles(vel, wall_vel, pos, free, is_fluid, indptr, nbr, fij, we
                 continue
             into[:] = 0.0
             into[a] = np.sign(s[a])
-            if not wall_ahead(i, into, pos, is_fluid, wet, 0.0, indptr, nbr, ahead):
+            if not wall_ahead(i, into, pos, is_fluid, indptr, nbr, ahead):
                 continue
             u_rel = vel[i, a] - sw[a] / s[a]  # along a, relative to the walls, weighted
             if u_rel * s[a] > 0.0:  # s_a points into the walls

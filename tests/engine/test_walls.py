@@ -72,7 +72,7 @@ def _stop_free(fluid: list[float], velocity: list[float], wall: list[tuple[float
     r = np.linalg.norm(pos[np.repeat(np.arange(len(pos)), np.diff(indptr))] - pos[nbr], axis=1)
     fij = np.array([kernel_f(x, H, 2) for x in r])
     stop_free_particles(vel, np.zeros_like(vel), pos, is_fluid, is_fluid, indptr, nbr, fij,
-                        np.ones(len(pos)), AHEAD * DX)
+                        AHEAD * DX)
     return vel[0]
 
 
