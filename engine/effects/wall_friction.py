@@ -8,7 +8,8 @@ bed is slowed in the laboratory by the turbulent shear at its bed: without it th
 Moyce front converged towards a faster front than the laboratory's as dx fell
 (docs/engine.md). The boundary layer is far thinner than a spacing, so it is not resolved but
 modelled: the particle at distance y from the wall's face (y < dx: the first row) with speed U
-along the wall has the friction velocity u_tau of Spalding's law
+along the wall (relative to the nearest wall particle: the inflow buffer moves) has the
+friction velocity u_tau of Spalding's law
     y+ = u+ + e^(-kappa B) [e^(kappa u+) - 1 - kappa u+ - (kappa u+)^2 / 2 - (kappa u+)^3 / 6],
     y+ = y u_tau / nu, u+ = U / u_tau,
 which is the viscous sublayer (u+ = y+, the laminar no-slip shear nu U / y) near the wall and
@@ -79,9 +80,10 @@ def friction_velocity(speed: float, y: float, nu: float, roughness: float) -> fl
 
 
 @nb.njit(cache=True, parallel=True)
-def apply_friction(ustar, pos, is_fluid, indptr, nbr, fij, dx, nu, roughness, dt):
-    """Decelerate, in place, the first row of fluid along each wall (module docstring);
-    returns the largest u_tau."""
+def apply_friction(ustar, vel, pos, is_fluid, indptr, nbr, fij, dx, nu, roughness, dt):
+    """Decelerate, in place, the first row of fluid along each wall (module docstring),
+    relative to the nearest wall particle's velocity in vel (walls rest but for the inflow
+    buffer); returns the largest u_tau."""
     n, dim = pos.shape
     largest = np.zeros(n)
     for i in nb.prange(n):
@@ -99,6 +101,7 @@ def apply_friction(ustar, pos, is_fluid, indptr, nbr, fij, dx, nu, roughness, dt
             continue
         out = -s / norm
         y = np.inf  # from the wall's face: the nearest wall centre along the normal, less dx / 2
+        nearest = -1
         for k in range(indptr[i], indptr[i + 1]):
             j = nbr[k]
             if is_fluid[j]:
@@ -106,15 +109,17 @@ def apply_friction(ustar, pos, is_fluid, indptr, nbr, fij, dx, nu, roughness, dt
             along = 0.0
             for a in range(dim):
                 along += (pos[i, a] - pos[j, a]) * out[a]
-            if along > 0.0:
-                y = min(y, along - 0.5 * dx)
+            if along > 0.0 and along - 0.5 * dx < y:
+                y = along - 0.5 * dx
+                nearest = j
         if y >= dx:
             continue
         y = max(y, NEAREST_Y * dx)
+        relative = ustar[i] - vel[nearest]
         un = 0.0
         for a in range(dim):
-            un += ustar[i, a] * out[a]
-        tangential = ustar[i] - un * out
+            un += relative[a] * out[a]
+        tangential = relative - un * out
         speed = np.sqrt(np.sum(tangential * tangential))
         if speed == 0.0:
             continue
@@ -138,8 +143,8 @@ class WallFriction(Effect):
 
     def predict(self, sim: Simulation, ctx: StepContext) -> None:
         nb_ = ctx.nbrs
-        self._u_tau_max = float(apply_friction(ctx.ustar, ctx.pos, ctx.is_fluid, nb_.indptr,
-                                               nb_.nbr, nb_.fij, self.dx, self.nu,
+        self._u_tau_max = float(apply_friction(ctx.ustar, ctx.vel, ctx.pos, ctx.is_fluid,
+                                               nb_.indptr, nb_.nbr, nb_.fij, self.dx, self.nu,
                                                self.roughness, ctx.dt))
 
     def values(self, sim: Simulation) -> dict[str, float]:

@@ -74,7 +74,7 @@ def test_the_first_row_is_slowed_along_the_wall_by_u_tau_squared_over_dx() -> No
     pos, is_fluid, indptr, nbr, fij, vel = _floor_and_water([1.0, -0.1])
     before = vel.copy()
     dt = 1e-4
-    largest = apply_friction(vel, pos, is_fluid, indptr, nbr, fij, DX, NU, 0.0, dt)
+    largest = apply_friction(vel, vel.copy(), pos, is_fluid, indptr, nbr, fij, DX, NU, 0.0, dt)
     first = is_fluid & np.isclose(pos[:, 1], 0.5 * DX)
     second = is_fluid & np.isclose(pos[:, 1], 1.5 * DX)
     u_tau = friction_velocity(1.0, 0.5 * DX, NU, 0.0)
@@ -85,9 +85,17 @@ def test_the_first_row_is_slowed_along_the_wall_by_u_tau_squared_over_dx() -> No
     np.testing.assert_array_equal(vel[second], before[second])  # beyond the first row
 
 
+def test_a_wall_moving_with_the_water_gives_no_friction() -> None:
+    # Relative to the wall: the inflow buffer is a moving wall.
+    pos, is_fluid, indptr, nbr, fij, vel = _floor_and_water([1.0, 0.0])
+    wall_vel = np.tile([1.0, 0.0], (len(pos), 1))
+    apply_friction(vel, wall_vel, pos, is_fluid, indptr, nbr, fij, DX, NU, 0.0, 1e-4)
+    np.testing.assert_array_equal(vel[is_fluid], wall_vel[is_fluid])
+
+
 def test_friction_stops_a_particle_but_never_turns_it_back() -> None:
     pos, is_fluid, indptr, nbr, fij, vel = _floor_and_water([0.01, 0.0])
-    apply_friction(vel, pos, is_fluid, indptr, nbr, fij, DX, NU, 0.0, 1e3)
+    apply_friction(vel, vel.copy(), pos, is_fluid, indptr, nbr, fij, DX, NU, 0.0, 1e3)
     centre = is_fluid & np.isclose(pos[:, 1], 0.5 * DX) & (np.abs(pos[:, 0]) < 2 * DX)
     np.testing.assert_allclose(vel[centre], 0.0, atol=1e-12)
 
