@@ -36,6 +36,7 @@ import numba as nb
 import numpy as np
 
 from engine.effects import Effect, StepContext
+from engine.neighbours import along_and_dist2
 
 if TYPE_CHECKING:
     from engine.particles import ParticleSet
@@ -44,12 +45,10 @@ if TYPE_CHECKING:
 
 KAPPA = 0.41
 B = 5.2
+ROUGHNESS_SHIFT = 0.3  # Delta B = ln(1 + 0.3 k_s+) / kappa
 BISECTIONS = 60  # on log u_tau: 2^-60 of the bracket, far below round-off of the stress
 WATER_NU = 1e-6  # m^2/s
 NEAREST_Y = 0.25  # in dx: a particle pressed closer to the face is taken this far from it
-
-
-ROUGHNESS_SHIFT = 0.3  # Delta B = ln(1 + 0.3 k_s+) / kappa
 
 
 @nb.njit(cache=True, inline="always")
@@ -106,9 +105,7 @@ def apply_friction(ustar, vel, pos, is_fluid, indptr, nbr, fij, dx, nu, roughnes
             j = nbr[k]
             if is_fluid[j]:
                 continue
-            along = 0.0
-            for a in range(dim):
-                along += (pos[i, a] - pos[j, a]) * out[a]
+            along, _ = along_and_dist2(pos, j, i, out)  # (x_i - x_j) . out
             if along > 0.0 and along - 0.5 * dx < y:
                 y = along - 0.5 * dx
                 nearest = j

@@ -15,7 +15,7 @@ from engine.effects.wall_friction import (
     apply_friction,
     friction_velocity,
 )
-from engine.kernel import kernel_f
+from engine.neighbours import CellGrid, find_neighbours
 from engine.validation import cases, dam_break
 from service.accuracy import DEFAULT_VALIDATION
 
@@ -61,13 +61,10 @@ def _floor_and_water(velocity: list[float]):
     water = [((k + 0.5) * DX, (y + 0.5) * DX) for k in range(-6, 7) for y in range(2)]
     pos = np.array(water + floor)
     is_fluid = np.arange(len(pos)) < len(water)
-    d = np.linalg.norm(pos[:, None] - pos[None], axis=2)
-    rows = [np.flatnonzero(r < 3 * H) for r in d]
-    indptr = np.concatenate([[0], np.cumsum([len(r) for r in rows])])
-    nbr = np.concatenate(rows)
-    fij = np.array([kernel_f(d[i, j], H, 2) for i, r in enumerate(rows) for j in r])
+    nbrs = find_neighbours(pos, CellGrid.covering(pos.min(0), pos.max(0), 3 * H), H, 1.0,
+                           ~is_fluid)
     vel = np.where(is_fluid[:, None], np.array(velocity), 0.0)
-    return pos, is_fluid, indptr, nbr, fij, vel
+    return pos, is_fluid, nbrs.indptr, nbrs.nbr, nbrs.fij, vel
 
 
 def test_the_first_row_is_slowed_along_the_wall_by_u_tau_squared_over_dx() -> None:

@@ -5,7 +5,7 @@ walls."""
 import numpy as np
 import pytest
 
-from engine.kernel import kernel_f
+from engine.neighbours import CellGrid, find_neighbours
 from engine.walls import AHEAD, CONTACT, stop_at_contact, stop_free_particles
 
 DX = 0.01
@@ -68,11 +68,10 @@ def _stop_free(fluid: list[float], velocity: list[float], wall: list[tuple[float
     is_fluid[0] = True
     vel = np.zeros_like(pos)
     vel[0] = velocity
-    indptr, nbr = _csr(pos, 3 * H)
-    r = np.linalg.norm(pos[np.repeat(np.arange(len(pos)), np.diff(indptr))] - pos[nbr], axis=1)
-    fij = np.array([kernel_f(x, H, 2) for x in r])
-    stop_free_particles(vel, np.zeros_like(vel), pos, is_fluid, is_fluid, indptr, nbr, fij,
-                        AHEAD * DX)
+    nbrs = find_neighbours(pos, CellGrid.covering(pos.min(0), pos.max(0), 3 * H), H, 1.0,
+                           ~is_fluid)
+    stop_free_particles(vel, np.zeros_like(vel), pos, is_fluid, is_fluid, nbrs.indptr, nbrs.nbr,
+                        nbrs.fij, AHEAD * DX)
     return vel[0]
 
 
