@@ -62,7 +62,10 @@ CASES = {
     "levee-rest-16-vs-8": (lambda: cases.thin_levee(gap_before=0, duration=1.0,
                                                     basin_level=8), STILL),
     "gap-rest-5s": (lambda: cases.gap(thickness=4, basin_level=14, duration=5.0), STILL),
-    "gap-rest-14-vs-12": (lambda: cases.gap(thickness=4, basin_level=12, duration=1.0), STILL),
+    # Not at rest: the opening (2 to 3.5 dx up) lies under both levels, so the 2 dx of head
+    # drive a flow through it (about sqrt(2 g 2 dx) = 0.44 m/s).
+    "gap-drain-14-vs-12": (lambda: cases.gap(thickness=4, basin_level=12, duration=1.0),
+                           SURGE),
     "dam-break-mm-20": (lambda: dam_break.scene(20), SURGE),
     "dam-break-mm-10-h1": (lambda: dam_break.scene(10, h_over_dx=1.0), SURGE),
     "dam-break-wall-10": (lambda: cases.dam_break_wall(10, duration=0.5), IMPACT),

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from engine import active, collisions, free_surface, shifting, walls
+from engine import active, collisions, free_surface, occlusion, shifting, walls
 from engine.effects import Effect, StepContext, build_effects
 from engine.kernel import kernel
 from engine.neighbours import CellGrid, cell_index, find_neighbours
@@ -225,6 +225,8 @@ class Simulation:
             pos = st.position[:n]
             is_fluid = st.kind[:n] == FLUID
         nbrs = find_neighbours(pos, self.grid, self.h, self.mass, ~is_fluid)
+        nbrs = occlusion.drop_pairs_across_walls(nbrs, pos, is_fluid, self.h, self.mass, sc.dx,
+                                                 walls.AHEAD * sc.dx)
         self._pairs = nbrs.pairs
         rho = nbrs.rho
         tic = _lap(phases, "neighbours", tic)

@@ -33,16 +33,20 @@ def test_still_tank_for_2500_steps() -> None:
     assert monitor.steps == 2500
 
 
-@pytest.mark.parametrize("behind", ["dry", "level"])
+@pytest.mark.parametrize("behind", ["dry", "level", "lower"])
 def test_water_rests_against_a_levee_one_spacing_thick(behind: str) -> None:
     # Hard: the levee is one column of wall particles, a third of the kernel support, so the
     # water's support reaches through it: into dry space (behind = "dry": the particles at the
     # levee see a wall with nothing beyond and must not be taken for free surface or pushed
-    # through), or into the water on the other side (behind = "level", the same depth).
-    # Measured: density error 0.009 (dry) / 0.003 (level), speed 0.003-0.004 sqrt(2gH),
-    # fluid centres stay 0.45 dx outside the levee's faces.
+    # through), or into the water on the other side (behind = "level", the same depth;
+    # "lower", 8 spacings against 16: the high side's pressure must not act through the
+    # levee; it did until the pairs across a wall left the neighbour list, engine.occlusion:
+    # 1.2 % of sqrt(g H) from step 2).
+    # Measured: density error 0.0072 (dry, level: the same to three figures, the two sides no
+    # longer see each other) / 0.0081 (lower), speed 0.0002 / 0.0016 sqrt(2gH), fluid centres
+    # stay 0.47 dx outside the levee's faces.
     data = cases.thin_levee(gap_before=0, duration=1.0,
-                            basin_level=16 if behind == "level" else 0)
+                            basin_level={"dry": 0, "level": 16, "lower": 8}[behind])
     levee = data["obstacles"]["boxes"][0]
     xl, xr = levee["min"][0], levee["max"][0]
     sides: dict[str, np.ndarray] = {}
