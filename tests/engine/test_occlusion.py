@@ -81,3 +81,17 @@ def test_a_pair_close_along_a_wall_is_kept_even_pressed_against_it() -> None:
     floor = [((i - 4) * DX, -(j + 1) * DX) for i in range(9) for j in range(3)]
     _, _, before, after = _lists([(-DX, -0.2 * DX), (DX, -0.2 * DX)], floor)
     assert after is before
+
+
+def test_a_pair_through_the_middle_of_a_3d_wall_cell_is_dropped() -> None:
+    # A plane wall one particle thick (centres on x = 0, a dx x dx lattice in y and z); the
+    # segment crosses it square on through the centre of a square of four wall particles,
+    # 0.71 dx from each: the farthest a line through such a wall can be from all of them.
+    wall = [(0.0, j * DX, k * DX) for j in range(-4, 5) for k in range(-4, 5)]
+    pos = np.array([(-DX, 0.5 * DX, 0.5 * DX), (DX, 0.5 * DX, 0.5 * DX), *wall])
+    is_fluid = np.zeros(len(pos), dtype=bool)
+    is_fluid[:2] = True
+    before = find_neighbours(pos, CellGrid.covering(pos.min(0), pos.max(0), 3 * H), H,
+                             MASS * DX, ~is_fluid)
+    after = drop_pairs_across_walls(before, pos, is_fluid, H, MASS * DX, DX, AHEAD * DX)
+    assert 1 in _row(before, 0) and 1 not in _row(after, 0) and 0 not in _row(after, 1)
