@@ -9,9 +9,9 @@ at 1.2 % of sqrt(g H) from the second step (benchmarks/stability_long.py, levee-
 A pair (i, j) of fluid particles is across a wall when the segment between them passes within
 AHEAD dx (engine.walls: any line through a voxel wall passes within 0.71 dx of one of its
 particles) of a wall particle in i's support that projects onto the segment between its ends.
-Only pairs where j lies beyond i's nearest wall layer along i's wall normal are tested (a
-particle beside a flat floor has no fluid under the floor's top layer, so nothing is tested
-there); the pair is dropped from both rows, and its kernel weight from both densities (it is
+Only pairs where j lies more than BEYOND dx past i's nearest wall layer along i's wall normal
+are tested (a particle beside a flat floor has no fluid under the floor's top layer, so
+nothing is tested there); the pair is dropped from both rows, and its kernel weight from both densities (it is
 a fluid-fluid pair, so the wall parts of the densities are unchanged). With no thin wall in a
 scene nothing is dropped and the neighbour list is returned as it is.
 """
@@ -26,52 +26,63 @@ from engine.kernel import kernel
 from engine.neighbours import Neighbours, along_and_dist2, dist2
 
 MIN_GAP = 1.5  # dx: two fluid particles closer than this have no wall between them
+# dx: fluid beyond a wall lies at least a spacing past the wall's nearest layer (half a spacing
+# to the wall's far face, half to the fluid centre); pairs less far past are not tested
+BEYOND = 0.5
 
 
 @nb.njit(cache=True, parallel=True)
-def _across(pos, is_fluid, indptr, nbr, fij, reach, min_gap):
+def _across(pos, is_fluid, indptr, nbr, fij, reach, min_gap, dx):
     """drop[k] for each entry k = (i, j) of the list, as seen from i (module docstring)."""
     n, dim = pos.shape
     drop = np.zeros(nbr.shape[0], dtype=np.bool_)
     for i in nb.prange(n):
         if not is_fluid[i]:
             continue
-        into = np.zeros(dim)  # sum_w grad W_iw: towards the walls
         walls = 0
+        for k in range(indptr[i], indptr[i + 1]):
+            walls += not is_fluid[nbr[k]]
+        if walls == 0:
+            continue
+        # i's walls, relative to i, in one block: the segment tests below sweep them per pair
+        rel = np.empty((walls, dim))
+        into = np.zeros(dim)  # sum_w grad W_iw: towards the walls
+        m = 0
         for k in range(indptr[i], indptr[i + 1]):
             w = nbr[k]
             if is_fluid[w]:
                 continue
-            walls += 1
             for a in range(dim):
-                into[a] += fij[k] * (pos[i, a] - pos[w, a])
-        if walls == 0:
-            continue
+                rel[m, a] = pos[w, a] - pos[i, a]
+                into[a] -= fij[k] * rel[m, a]
+            m += 1
         norm = np.sqrt(np.sum(into * into))
         if norm > 0.0:
             into /= norm
         nearest = np.inf  # the nearest wall layer along the normal
-        for k in range(indptr[i], indptr[i + 1]):
-            w = nbr[k]
-            if not is_fluid[w]:
-                nearest = min(nearest, along_and_dist2(pos, i, w, into)[0])
+        rel2 = np.empty(walls)
+        seg = np.empty(dim)
+        for m in range(walls):
+            along = 0.0
+            rel2[m] = 0.0
+            for a in range(dim):
+                along += rel[m, a] * into[a]
+                rel2[m] += rel[m, a] * rel[m, a]
+            nearest = min(nearest, along)
         for k in range(indptr[i], indptr[i + 1]):
             j = nbr[k]
             if j == i or not is_fluid[j]:
                 continue
             along, r2 = along_and_dist2(pos, i, j, into)
-            if along <= nearest or r2 < min_gap * min_gap:
+            if along <= nearest + BEYOND * dx or r2 < min_gap * min_gap:
                 continue
-            for m in range(indptr[i], indptr[i + 1]):
-                w = nbr[m]
-                if is_fluid[w]:
-                    continue
+            for a in range(dim):
+                seg[a] = pos[j, a] - pos[i, a]
+            for m in range(walls):
                 t = 0.0  # (x_w - x_i) . (x_j - x_i)
                 for a in range(dim):
-                    t += (pos[w, a] - pos[i, a]) * (pos[j, a] - pos[i, a])
-                if t <= 0.0 or t >= r2:
-                    continue
-                if dist2(pos, i, w) - t * t / r2 < reach * reach:
+                    t += rel[m, a] * seg[a]
+                if 0.0 < t < r2 and rel2[m] - t * t / r2 < reach * reach:
                     drop[k] = True
                     break
     return drop
@@ -90,6 +101,16 @@ def _symmetric(indptr, nbr, drop):
                 if nbr[m] == i:
                     drop[m] = True
                     break
+
+
+@nb.njit(cache=True, parallel=True)
+def _kept_indptr(indptr, drop):
+    n = indptr.shape[0] - 1
+    kept = np.zeros(n + 1, dtype=np.int64)
+    for i in nb.prange(n):
+        for k in range(indptr[i], indptr[i + 1]):
+            kept[i + 1] += not drop[k]
+    return np.cumsum(kept)
 
 
 @nb.njit(cache=True, parallel=True)
@@ -114,12 +135,11 @@ def drop_pairs_across_walls(nbrs: Neighbours, pos: np.ndarray, is_fluid: np.ndar
                             h: float, mass: float, dx: float, reach: float) -> Neighbours:
     """The neighbour list without the fluid pairs that a wall separates (module docstring);
     `reach` is the distance from the segment within which a wall particle blocks it."""
-    drop = _across(pos, is_fluid, nbrs.indptr, nbrs.nbr, nbrs.fij, reach, MIN_GAP * dx)
+    drop = _across(pos, is_fluid, nbrs.indptr, nbrs.nbr, nbrs.fij, reach, MIN_GAP * dx, dx)
     if not drop.any():
         return nbrs
     _symmetric(nbrs.indptr, nbrs.nbr, drop)
-    kept_before = np.concatenate([[0], np.cumsum(~drop)])  # entries kept before entry k
-    new_indptr = kept_before[nbrs.indptr.astype(np.int64)]
+    new_indptr = _kept_indptr(nbrs.indptr, drop)
     nbr, fij, rho = _compact(pos, nbrs.indptr, nbrs.nbr, nbrs.fij, nbrs.rho, drop, new_indptr,
                              h, mass)
     return Neighbours(indptr=unsigned(new_indptr), nbr=nbr, fij=fij, rho=rho,
