@@ -11,9 +11,9 @@ AHEAD dx (engine.walls: any line through a voxel wall passes within 0.71 dx of o
 particles) of a wall particle in i's support that projects onto the segment between its ends.
 Only pairs where j lies more than BEYOND dx past i's nearest wall layer along i's wall normal
 are tested (a particle beside a flat floor has no fluid under the floor's top layer, so
-nothing is tested there); the pair is dropped from both rows, and its kernel weight from both densities (it is
-a fluid-fluid pair, so the wall parts of the densities are unchanged). With no thin wall in a
-scene nothing is dropped and the neighbour list is returned as it is.
+nothing is tested there); the pair is dropped from both rows, and its kernel weight from both
+densities (it is a fluid-fluid pair, so the wall parts of the densities are unchanged). With
+no thin wall in a scene nothing is dropped and the neighbour list is returned as it is.
 """
 
 from __future__ import annotations
