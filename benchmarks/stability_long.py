@@ -61,6 +61,7 @@ CASES = {
                                                      basin_level=16), STILL),
     "levee-rest-16-vs-8": (lambda: cases.thin_levee(gap_before=0, duration=1.0,
                                                     basin_level=8), STILL),
+    "levee-3d-rest-10-vs-5": (lambda: cases.thin_levee_3d(duration=2.0), STILL),
     "gap-rest-5s": (lambda: cases.gap(thickness=4, basin_level=14, duration=5.0), STILL),
     # Not at rest: the opening (2 to 3.5 dx up) lies under both levels, so the 2 dx of head
     # drive a flow through it (about sqrt(2 g 2 dx) = 0.44 m/s).

@@ -17,8 +17,8 @@ def _scene(name: str, domain: list[float], fluid: list[dict], dx: float, duratio
            time_step: dict | None = None, frames: list[float] | None = None,
            **extra) -> dict:
     data = {
-        "version": 1, "name": name, "dimensions": 2,
-        "domain": {"min": [0.0, 0.0], "max": domain},
+        "version": 1, "name": name, "dimensions": len(domain),
+        "domain": {"min": [0.0] * len(domain), "max": domain},
         "fluid": {"boxes": fluid},
         "obstacles": {"boxes": obstacles or []},
         "dx": dx, "duration": duration,
@@ -104,6 +104,21 @@ def thin_levee(*, dx: float = 0.005, duration: float = 0.6, column: int = 10, he
         fluid.append({"min": [xl + dx, 0], "max": [xl + dx + basin * dx, basin_level * dx]})
     return _scene("thin-levee", [xl + dx + basin * dx, top], fluid, dx, duration,
                   obstacles=[{"min": [xl, 0.0], "max": [xl + dx, levee_height * dx]}], **extra)
+
+
+def thin_levee_3d(*, dx: float = 0.005, duration: float = 0.3, column: int = 6, width: int = 4,
+                  height: int = 10, basin: int = 6, basin_level: int = 5, **extra) -> dict:
+    """Water at rest in 3-D on both sides of a levee one spacing thick across the tank (a
+    single layer of wall particles), `height` spacings deep on one side and `basin_level` on
+    the other; the tank is `width` spacings wide."""
+    xl = column * dx
+    top = 1.5 * height * dx
+    fluid = [{"min": [0, 0, 0], "max": [xl, width * dx, height * dx]},
+             {"min": [xl + dx, 0, 0], "max": [xl + dx + basin * dx, width * dx,
+                                              basin_level * dx]}]
+    return _scene("thin-levee-3d", [xl + dx + basin * dx, width * dx, top], fluid, dx, duration,
+                  obstacles=[{"min": [xl, 0.0, 0.0], "max": [xl + dx, width * dx, top]}],
+                  **extra)
 
 
 def tilted_runup(*, dx: float = 0.005, duration: float = 0.5, column: int = 10,

@@ -79,3 +79,15 @@ def test_still_water_on_both_sides_of_an_opening_narrower_than_the_support() -> 
     _, monitor = simulate(data, STILL)
     print(monitor.summary())
     assert monitor.steps == 500
+
+
+def test_water_at_two_levels_rests_on_the_two_sides_of_a_3d_levee_one_spacing_thick() -> None:
+    # Hard: as the 2-D "lower" case, in 3-D (a plane of wall particles across the tank, the
+    # lines of sight through it pass up to 0.71 dx from its particles): 10 spacings deep on
+    # one side, 5 on the other. With the pairs across the levee in the list it left the
+    # still-water speed bound at step 3.
+    # Measured: 150 steps, density error 0.006, speed 0.0057 sqrt(2gH) (reached in the first
+    # steps; 2 s in benchmarks/stability_long.py: the same speed, density error 0.009).
+    _, monitor = simulate(cases.thin_levee_3d(duration=0.3), STILL)
+    print(monitor.summary())
+    assert monitor.steps == 150
