@@ -31,61 +31,71 @@ MIN_GAP = 1.5  # dx: two fluid particles closer than this have no wall between t
 BEYOND = 0.5
 
 
+CHUNKS_PER_THREAD = 8  # rows go to threads in chunks, each with its own scratch arrays
+
+
 @nb.njit(cache=True, parallel=True)
-def _across(pos, is_fluid, indptr, nbr, fij, reach, min_gap, dx):
-    """drop[k] for each entry k = (i, j) of the list, as seen from i (module docstring)."""
+def _across(pos, is_fluid, rho_wall, indptr, nbr, fij, reach, min_gap, dx, longest, chunks):
+    """drop[k] for each entry k = (i, j) of the list, as seen from i (module docstring);
+    longest: the longest row; rows go to threads in `chunks` runs. A row with no wall in it
+    (rho_wall = 0: most of the water) is not read."""
     n, dim = pos.shape
     drop = np.zeros(nbr.shape[0], dtype=np.bool_)
-    for i in nb.prange(n):
-        if not is_fluid[i]:
-            continue
-        walls = 0
-        for k in range(indptr[i], indptr[i + 1]):
-            walls += not is_fluid[nbr[k]]
-        if walls == 0:
-            continue
-        # i's walls, relative to i, in one block: the segment tests below sweep them per pair
-        rel = np.empty((walls, dim))
-        into = np.zeros(dim)  # sum_w grad W_iw: towards the walls
-        m = 0
-        for k in range(indptr[i], indptr[i + 1]):
-            w = nbr[k]
-            if is_fluid[w]:
-                continue
-            for a in range(dim):
-                rel[m, a] = pos[w, a] - pos[i, a]
-                into[a] -= fij[k] * rel[m, a]
-            m += 1
-        norm = np.sqrt(np.sum(into * into))
-        if norm > 0.0:
-            into /= norm
-        nearest = np.inf  # the nearest wall layer along the normal
-        rel2 = np.empty(walls)
+    for c in nb.prange(chunks):
+        # Scratch once per chunk (an allocation per row cost 5 % of a 1e5 still block's step)
+        rel = np.empty((longest, dim))  # i's walls relative to i, swept per pair below
+        rel2 = np.empty(longest)
+        into = np.empty(dim)
         seg = np.empty(dim)
-        for m in range(walls):
-            along = 0.0
-            rel2[m] = 0.0
-            for a in range(dim):
-                along += rel[m, a] * into[a]
-                rel2[m] += rel[m, a] * rel[m, a]
-            nearest = min(nearest, along)
-        for k in range(indptr[i], indptr[i + 1]):
-            j = nbr[k]
-            if j == i or not is_fluid[j]:
-                continue
-            along, r2 = along_and_dist2(pos, i, j, into)
-            if along <= nearest + BEYOND * dx or r2 < min_gap * min_gap:
-                continue
-            for a in range(dim):
-                seg[a] = pos[j, a] - pos[i, a]
-            for m in range(walls):
-                t = 0.0  # (x_w - x_i) . (x_j - x_i)
-                for a in range(dim):
-                    t += rel[m, a] * seg[a]
-                if 0.0 < t < r2 and rel2[m] - t * t / r2 < reach * reach:
-                    drop[k] = True
-                    break
+        for i in range(c * n // chunks, (c + 1) * n // chunks):
+            if is_fluid[i] and rho_wall[i] > 0.0:
+                _row(i, pos, is_fluid, indptr, nbr, fij, reach, min_gap, dx, drop, rel, rel2,
+                     into, seg)
     return drop
+
+
+@nb.njit(cache=True, inline="always")
+def _row(i, pos, is_fluid, indptr, nbr, fij, reach, min_gap, dx, drop, rel, rel2, into, seg):
+    dim = pos.shape[1]
+    into[:] = 0.0  # sum_w grad W_iw: towards the walls
+    walls = 0
+    for k in range(indptr[i], indptr[i + 1]):
+        w = nbr[k]
+        if is_fluid[w]:
+            continue
+        for a in range(dim):
+            rel[walls, a] = pos[w, a] - pos[i, a]
+            into[a] -= fij[k] * rel[walls, a]
+        walls += 1
+    if walls == 0:
+        return
+    norm = np.sqrt(np.sum(into * into))
+    if norm > 0.0:
+        into /= norm
+    nearest = np.inf  # the nearest wall layer along the normal
+    for m in range(walls):
+        along = 0.0
+        rel2[m] = 0.0
+        for a in range(dim):
+            along += rel[m, a] * into[a]
+            rel2[m] += rel[m, a] * rel[m, a]
+        nearest = min(nearest, along)
+    for k in range(indptr[i], indptr[i + 1]):
+        j = nbr[k]
+        if j == i or not is_fluid[j]:
+            continue
+        along, r2 = along_and_dist2(pos, i, j, into)
+        if along <= nearest + BEYOND * dx or r2 < min_gap * min_gap:
+            continue
+        for a in range(dim):
+            seg[a] = pos[j, a] - pos[i, a]
+        for m in range(walls):
+            t = 0.0  # (x_w - x_i) . (x_j - x_i)
+            for a in range(dim):
+                t += rel[m, a] * seg[a]
+            if 0.0 < t < r2 and rel2[m] - t * t / r2 < reach * reach:
+                drop[k] = True
+                break
 
 
 @nb.njit(cache=True)
@@ -135,7 +145,9 @@ def drop_pairs_across_walls(nbrs: Neighbours, pos: np.ndarray, is_fluid: np.ndar
                             h: float, mass: float, dx: float, reach: float) -> Neighbours:
     """The neighbour list without the fluid pairs that a wall separates (module docstring);
     `reach` is the distance from the segment within which a wall particle blocks it."""
-    drop = _across(pos, is_fluid, nbrs.indptr, nbrs.nbr, nbrs.fij, reach, MIN_GAP * dx, dx)
+    longest = int(np.diff(nbrs.indptr.astype(np.int64)).max(initial=0))
+    drop = _across(pos, is_fluid, nbrs.rho_wall, nbrs.indptr, nbrs.nbr, nbrs.fij, reach,
+                   MIN_GAP * dx, dx, longest, CHUNKS_PER_THREAD * nb.get_num_threads())
     if not drop.any():
         return nbrs
     _symmetric(nbrs.indptr, nbrs.nbr, drop)
