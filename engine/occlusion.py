@@ -8,7 +8,8 @@ at 1.2 % of sqrt(g H) from the second step (benchmarks/stability_long.py, levee-
 
 A pair (i, j) of fluid particles is across a wall when the segment between them passes within
 AHEAD dx (engine.walls: any line through a voxel wall passes within 0.71 dx of one of its
-particles) of a wall particle in i's support that projects onto the segment between its ends.
+particles) of a wall particle in i's support that projects onto the segment between its ends
+(engine.walls.wall_ahead, the ray from i to j cut at j).
 Only pairs where j lies more than BEYOND dx past i's nearest wall layer along i's wall normal
 are tested (a particle beside a flat floor has no fluid under the floor's top layer, so
 nothing is tested there); the pair is dropped from both rows, and its kernel weight from both
@@ -24,6 +25,7 @@ import numpy as np
 from engine.indices import unsigned
 from engine.kernel import kernel
 from engine.neighbours import Neighbours, along_and_dist2, dist2
+from engine.walls import wall_ahead
 
 MIN_GAP = 1.5  # dx: two fluid particles closer than this have no wall between them
 # dx: fluid beyond a wall lies at least a spacing past the wall's nearest layer (half a spacing
@@ -35,51 +37,38 @@ CHUNKS_PER_THREAD = 8  # rows go to threads in chunks, each with its own scratch
 
 
 @nb.njit(cache=True, parallel=True)
-def _across(pos, is_fluid, rho_wall, indptr, nbr, fij, reach, min_gap, dx, longest, chunks):
-    """drop[k] for each entry k = (i, j) of the list, as seen from i (module docstring);
-    longest: the longest row; rows go to threads in `chunks` runs. A row with no wall in it
-    (rho_wall = 0: most of the water) is not read."""
+def _across(pos, is_fluid, rho_wall, indptr, nbr, fij, reach, min_gap, dx, chunks):
+    """drop[k] for each entry k = (i, j) of the list, as seen from i (module docstring); rows
+    go to threads in `chunks` runs. A row with no wall in it (rho_wall = 0: most of the
+    water) is not read."""
     n, dim = pos.shape
     drop = np.zeros(nbr.shape[0], dtype=np.bool_)
     for c in nb.prange(chunks):
         # Scratch once per chunk (an allocation per row cost 5 % of a 1e5 still block's step)
-        rel = np.empty((longest, dim))  # i's walls relative to i, swept per pair below
-        rel2 = np.empty(longest)
         into = np.empty(dim)
         seg = np.empty(dim)
         for i in range(c * n // chunks, (c + 1) * n // chunks):
             if is_fluid[i] and rho_wall[i] > 0.0:
-                _row(i, pos, is_fluid, indptr, nbr, fij, reach, min_gap, dx, drop, rel, rel2,
-                     into, seg)
+                _row(i, pos, is_fluid, indptr, nbr, fij, reach, min_gap, dx, drop, into, seg)
     return drop
 
 
 @nb.njit(cache=True, inline="always")
-def _row(i, pos, is_fluid, indptr, nbr, fij, reach, min_gap, dx, drop, rel, rel2, into, seg):
+def _row(i, pos, is_fluid, indptr, nbr, fij, reach, min_gap, dx, drop, into, seg):
     dim = pos.shape[1]
     into[:] = 0.0  # sum_w grad W_iw: towards the walls
-    walls = 0
     for k in range(indptr[i], indptr[i + 1]):
         w = nbr[k]
-        if is_fluid[w]:
-            continue
-        for a in range(dim):
-            rel[walls, a] = pos[w, a] - pos[i, a]
-            into[a] -= fij[k] * rel[walls, a]
-        walls += 1
-    if walls == 0:
-        return
+        if not is_fluid[w]:
+            for a in range(dim):
+                into[a] += fij[k] * (pos[i, a] - pos[w, a])
     norm = np.sqrt(np.sum(into * into))
     if norm > 0.0:
         into /= norm
     nearest = np.inf  # the nearest wall layer along the normal
-    for m in range(walls):
-        along = 0.0
-        rel2[m] = 0.0
-        for a in range(dim):
-            along += rel[m, a] * into[a]
-            rel2[m] += rel[m, a] * rel[m, a]
-        nearest = min(nearest, along)
+    for k in range(indptr[i], indptr[i + 1]):
+        if not is_fluid[nbr[k]]:
+            nearest = min(nearest, along_and_dist2(pos, i, nbr[k], into)[0])
     for k in range(indptr[i], indptr[i + 1]):
         j = nbr[k]
         if j == i or not is_fluid[j]:
@@ -87,15 +76,10 @@ def _row(i, pos, is_fluid, indptr, nbr, fij, reach, min_gap, dx, drop, rel, rel2
         along, r2 = along_and_dist2(pos, i, j, into)
         if along <= nearest + BEYOND * dx or r2 < min_gap * min_gap:
             continue
+        r = np.sqrt(r2)
         for a in range(dim):
-            seg[a] = pos[j, a] - pos[i, a]
-        for m in range(walls):
-            t = 0.0  # (x_w - x_i) . (x_j - x_i)
-            for a in range(dim):
-                t += rel[m, a] * seg[a]
-            if 0.0 < t < r2 and rel2[m] - t * t / r2 < reach * reach:
-                drop[k] = True
-                break
+            seg[a] = (pos[j, a] - pos[i, a]) / r
+        drop[k] = wall_ahead(i, seg, pos, is_fluid, indptr, nbr, reach, r)
 
 
 @nb.njit(cache=True)
@@ -145,9 +129,8 @@ def drop_pairs_across_walls(nbrs: Neighbours, pos: np.ndarray, is_fluid: np.ndar
                             h: float, mass: float, dx: float, reach: float) -> Neighbours:
     """The neighbour list without the fluid pairs that a wall separates (module docstring);
     `reach` is the distance from the segment within which a wall particle blocks it."""
-    longest = int(np.diff(nbrs.indptr.astype(np.int64)).max(initial=0))
     drop = _across(pos, is_fluid, nbrs.rho_wall, nbrs.indptr, nbrs.nbr, nbrs.fij, reach,
-                   MIN_GAP * dx, dx, longest, CHUNKS_PER_THREAD * nb.get_num_threads())
+                   MIN_GAP * dx, dx, CHUNKS_PER_THREAD * nb.get_num_threads())
     if not drop.any():
         return nbrs
     _symmetric(nbrs.indptr, nbrs.nbr, drop)

@@ -93,16 +93,17 @@ def mirror_jump(pos, rho_g, i, w):
 
 
 @nb.njit(cache=True, inline="always")
-def wall_ahead(i, direction, pos, is_fluid, indptr, nbr, reach):
+def wall_ahead(i, direction, pos, is_fluid, indptr, nbr, reach, length=np.inf):
     """Whether a wall particle lies in i's support ahead along the unit vector `direction`,
-    within `reach` (AHEAD dx) of the ray from i: a wall across the way, not one beside it (the
-    walls above and below a channel sum to a gradient along it)."""
+    within `reach` (AHEAD dx) of the ray from i and projecting on its first `length`: a wall
+    across the way, not one beside it (the walls above and below a channel sum to a gradient
+    along it)."""
     for k in range(indptr[i], indptr[i + 1]):
         j = nbr[k]
         if is_fluid[j]:
             continue
         along, r2 = along_and_dist2(pos, i, j, direction)
-        if along > 0.0 and r2 - along * along < reach * reach:
+        if 0.0 < along < length and r2 - along * along < reach * reach:
             return True
     return False
 
