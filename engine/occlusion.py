@@ -25,7 +25,7 @@ import numpy as np
 from engine.indices import unsigned
 from engine.kernel import kernel
 from engine.neighbours import Neighbours, along_and_dist2, dist2
-from engine.walls import wall_ahead
+from engine.walls import wall_ahead, wall_gradient
 
 MIN_GAP = 1.5  # dx: two fluid particles closer than this have no wall between them
 # dx: fluid beyond a wall lies at least a spacing past the wall's nearest layer (half a spacing
@@ -56,13 +56,7 @@ def _across(pos, is_fluid, rho_wall, indptr, nbr, fij, reach, min_gap, dx, chunk
 @nb.njit(cache=True, inline="always")
 def _row(i, pos, is_fluid, indptr, nbr, fij, reach, min_gap, dx, drop, into, seg):
     dim = pos.shape[1]
-    into[:] = 0.0  # sum_w grad W_iw: towards the walls
-    for k in range(indptr[i], indptr[i + 1]):
-        w = nbr[k]
-        if not is_fluid[w]:
-            for a in range(dim):
-                into[a] += fij[k] * (pos[i, a] - pos[w, a])
-    norm = np.sqrt(np.sum(into * into))
+    norm = wall_gradient(i, pos, is_fluid, indptr, nbr, fij, into)  # towards the walls
     if norm > 0.0:
         into /= norm
     nearest = np.inf  # the nearest wall layer along the normal

@@ -93,6 +93,19 @@ def mirror_jump(pos, rho_g, i, w):
 
 
 @nb.njit(cache=True, inline="always")
+def wall_gradient(i, pos, is_fluid, indptr, nbr, fij, out):
+    """sum_w grad_i W_iw over i's wall neighbours, into `out` (it points into the walls);
+    returns its length (0 with no wall in the support)."""
+    out[:] = 0.0
+    for k in range(indptr[i], indptr[i + 1]):
+        w = nbr[k]
+        if not is_fluid[w]:
+            for a in range(pos.shape[1]):
+                out[a] += fij[k] * (pos[i, a] - pos[w, a])
+    return np.sqrt(np.sum(out * out))
+
+
+@nb.njit(cache=True, inline="always")
 def wall_ahead(i, direction, pos, is_fluid, indptr, nbr, reach, length=np.inf):
     """Whether a wall particle lies in i's support ahead along the unit vector `direction`,
     within `reach` (AHEAD dx) of the ray from i and projecting on its first `length`: a wall

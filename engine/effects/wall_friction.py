@@ -37,6 +37,7 @@ import numpy as np
 
 from engine.effects import Effect, StepContext
 from engine.neighbours import along_and_dist2
+from engine.walls import wall_gradient
 
 if TYPE_CHECKING:
     from engine.particles import ParticleSet
@@ -88,14 +89,8 @@ def apply_friction(ustar, vel, pos, is_fluid, indptr, nbr, fij, dx, nu, roughnes
     for i in nb.prange(n):
         if not is_fluid[i]:
             continue
-        s = np.zeros(dim)  # sum_w grad_i W_iw: points into the walls
-        for k in range(indptr[i], indptr[i + 1]):
-            j = nbr[k]
-            if is_fluid[j]:
-                continue
-            for a in range(dim):
-                s[a] += fij[k] * (pos[i, a] - pos[j, a])
-        norm = np.sqrt(np.sum(s * s))
+        s = np.empty(dim)  # sum_w grad_i W_iw: points into the walls
+        norm = wall_gradient(i, pos, is_fluid, indptr, nbr, fij, s)
         if norm == 0.0:
             continue
         out = -s / norm
