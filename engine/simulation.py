@@ -233,6 +233,14 @@ class Simulation:
         dt = _toward(choice.dt * self.dt_scale, dt_cap)
         ctx = StepContext(n=n, dt=dt, pos=pos, vel=vel, is_fluid=is_fluid, nbrs=nbrs)
 
+        # The wet walls and the free surface depend on positions alone; the predictor's effects
+        # see them (the wall friction's eddy viscosity spans the depth to the surface).
+        wet = walls.wet_walls(pos, is_fluid, nbrs.indptr, nbrs.nbr, self.wet_reach, self.down,
+                              self.wet_ramp)
+        free = free_surface.detect(pos, rho, nbrs.rho_wall, is_fluid, self.beta, self.rho_lattice,
+                                  nbrs.indptr, nbrs.nbr, nbrs.fij, wet, sc.dx)
+        ctx.free, ctx.wet = free, wet
+
         # Predictor: u* = u + dt g on fluid (plus the effects' terms); walls rest.
         ctx.ustar = vel.copy()
         ctx.ustar[is_fluid] += dt * self.gravity
@@ -240,12 +248,8 @@ class Simulation:
         _, tic = self._run_hooks("predict", ctx, phases, tic)
         ustar = ctx.ustar
 
-        wet = walls.wet_walls(pos, is_fluid, nbrs.indptr, nbrs.nbr, self.wet_reach, self.down,
-                              self.wet_ramp)
         div_wall = walls.wall_divergence(pos, vel, is_fluid, wet, nbrs.indptr, nbrs.nbr, nbrs.fij,
                                          self.volume, self.u_release)
-        free = free_surface.detect(pos, rho, nbrs.rho_wall, is_fluid, self.beta, self.rho_lattice,
-                                  nbrs.indptr, nbrs.nbr, nbrs.fij, wet, sc.dx)
         near_surface = active.any_neighbour(nbrs.indptr, nbrs.nbr, free)
         role = np.full(n, UNKNOWN, dtype=np.int8)
         # The free surface is a row of PPE unknowns under the air's p = 0 (engine.ppe.assemble),
@@ -266,7 +270,7 @@ class Simulation:
         # No density relaxation next to the surface either: the packed particles there relaxed
         # at 0.2 whatever the scene's alpha until the surface row became PPE unknowns, and
         # with those unknowns that one-sided relaxation lifted the water (docs/engine.md).
-        ctx.role, ctx.p_fixed, ctx.free, ctx.wet = role, p_fixed, free, wet
+        ctx.role, ctx.p_fixed = role, p_fixed
         tic = _lap(phases, "sums", tic)
         _, tic = self._run_hooks("before_solve", ctx, phases, tic)
         air[role != SURFACE] = 0.0  # after the hooks, which may change roles
