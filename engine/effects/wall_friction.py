@@ -25,6 +25,8 @@ capped at U dt (friction stops the particle, it never turns it back).
 
 The wall's face is dx / 2 outside the centres of its outermost particles (the lattice's
 envelope, engine.particles); its outward normal is that of the walls' kernel-gradient sum.
+The rows above the first feel the wall through the wall layer's eddy viscosity
+(engine.effects.wall_layer), which carries the stress up through the depth.
 """
 
 from __future__ import annotations
@@ -36,7 +38,9 @@ import numba as nb
 import numpy as np
 
 from engine.effects import Effect, StepContext
+from engine.effects.wall_layer import parabolic_eddy_viscosity
 from engine.neighbours import along_and_dist2
+from engine.operators import vector_laplacian
 from engine.walls import wall_gradient
 
 if TYPE_CHECKING:
@@ -83,9 +87,9 @@ def friction_velocity(speed: float, y: float, nu: float, roughness: float) -> fl
 def apply_friction(ustar, vel, pos, is_fluid, indptr, nbr, fij, dx, nu, roughness, dt):
     """Decelerate, in place, the first row of fluid along each wall (module docstring),
     relative to the nearest wall particle's velocity in vel (walls rest but for the inflow
-    buffer); returns the largest u_tau."""
+    buffer); returns u_tau per particle, -1 outside the first rows."""
     n, dim = pos.shape
-    largest = np.zeros(n)
+    u_taus = np.full(n, -1.0)
     for i in nb.prange(n):
         if not is_fluid[i]:
             continue
@@ -106,6 +110,7 @@ def apply_friction(ustar, vel, pos, is_fluid, indptr, nbr, fij, dx, nu, roughnes
                 nearest = j
         if y >= dx:
             continue
+        u_taus[i] = 0.0
         y = max(y, NEAREST_Y * dx)
         relative = ustar[i] - vel[nearest]
         un = 0.0
@@ -119,8 +124,8 @@ def apply_friction(ustar, vel, pos, is_fluid, indptr, nbr, fij, dx, nu, roughnes
         slow = min(dt * u_tau * u_tau / dx, speed)
         for a in range(dim):
             ustar[i, a] -= slow * tangential[a] / speed
-        largest[i] = u_tau
-    return largest.max() if n else 0.0
+        u_taus[i] = u_tau
+    return u_taus
 
 
 class WallFriction(Effect):
@@ -132,12 +137,22 @@ class WallFriction(Effect):
         self.nu = scene.nu or WATER_NU
         self.roughness = scene.effects.wall_friction.roughness
         self._u_tau_max = 0.0
+        self._nu_t_max = 0.0
 
     def predict(self, sim: Simulation, ctx: StepContext) -> None:
         nb_ = ctx.nbrs
-        self._u_tau_max = float(apply_friction(ctx.ustar, ctx.vel, ctx.pos, ctx.is_fluid,
-                                               nb_.indptr, nb_.nbr, nb_.fij, self.dx, self.nu,
-                                               self.roughness, ctx.dt))
+        u_tau = apply_friction(ctx.ustar, ctx.vel, ctx.pos, ctx.is_fluid, nb_.indptr, nb_.nbr,
+                               nb_.fij, self.dx, self.nu, self.roughness, ctx.dt)
+        self._u_tau_max = float(u_tau.max(initial=0.0))
+        # The turbulence of the wall layer carries the stress up through the depth.
+        nu_t = parabolic_eddy_viscosity(ctx.pos, ctx.is_fluid, ctx.free, u_tau, self.dx, KAPPA,
+                                        NEAREST_Y * self.dx)
+        self._nu_t_max = float(nu_t.max(initial=0.0))
+        if self._nu_t_max > 0.0:
+            term = vector_laplacian(ctx.pos, ctx.vel, nu_t, nb_.indptr, nb_.nbr, nb_.fij,
+                                    sim.volume, sim.eta2)
+            ctx.ustar[ctx.is_fluid] += ctx.dt * term[ctx.is_fluid]
 
     def values(self, sim: Simulation) -> dict[str, float]:
-        return {"friction_velocity_max": self._u_tau_max}
+        return {"friction_velocity_max": self._u_tau_max,
+                "wall_eddy_viscosity_max": self._nu_t_max}

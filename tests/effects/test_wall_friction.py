@@ -15,6 +15,7 @@ from engine.effects.wall_friction import (
     apply_friction,
     friction_velocity,
 )
+from engine.effects.wall_layer import parabolic_eddy_viscosity
 from engine.neighbours import CellGrid, find_neighbours
 from engine.validation import cases, dam_break
 from service.accuracy import DEFAULT_VALIDATION
@@ -71,7 +72,8 @@ def test_the_first_row_is_slowed_along_the_wall_by_u_tau_squared_over_dx() -> No
     pos, is_fluid, indptr, nbr, fij, vel = _floor_and_water([1.0, -0.1])
     before = vel.copy()
     dt = 1e-4
-    largest = apply_friction(vel, vel.copy(), pos, is_fluid, indptr, nbr, fij, DX, NU, 0.0, dt)
+    largest = apply_friction(vel, vel.copy(), pos, is_fluid, indptr, nbr, fij, DX, NU, 0.0,
+                             dt).max()
     first = is_fluid & np.isclose(pos[:, 1], 0.5 * DX)
     second = is_fluid & np.isclose(pos[:, 1], 1.5 * DX)
     u_tau = friction_velocity(1.0, 0.5 * DX, NU, 0.0)
@@ -97,17 +99,47 @@ def test_friction_stops_a_particle_but_never_turns_it_back() -> None:
     np.testing.assert_allclose(vel[centre], 0.0, atol=1e-12)
 
 
-def test_friction_slows_the_martin_and_moyce_surge() -> None:
-    # a/dx = 40 (about 20 s a run). Measured: the front at T = 2.98 0.040 a behind the
-    # free-slip run's (Z 3.704 against 3.745; laboratory 3.67), front RMS 0.088 -> 0.073
-    # (benchmarks/dam_break_front.py --width-over-dx 40 --wall-friction). Until the free
-    # surface became PPE unknowns (engine.ppe.assemble) this ran at a/dx = 20, 0.034 a behind;
-    # at 20 it is now 0.014 a (3.611 against 3.626).
+def test_the_wall_layer_has_the_parabolic_eddy_viscosity_over_the_depth() -> None:
+    # Water 6 rows deep over a wide floor, its top row the free surface; each column's first
+    # row has its own u_tau. nu_t = kappa u_tau y (1 - y / h): y = (k + 1/2) dx from the
+    # floor's face, h = 6 dx (the top row + dx / 2), u_tau of the first row under it.
+    rows, columns = 6, 8
+    water = [((c + 0.5) * DX, (k + 0.5) * DX) for c in range(columns) for k in range(rows)]
+    floor = [((c + 0.5) * DX, -(k + 0.5) * DX) for c in range(-4, columns + 4) for k in range(3)]
+    pos = np.array(water + floor)
+    is_fluid = np.arange(len(pos)) < len(water)
+    column = np.floor(pos[:, 0] / DX).astype(int)
+    row = np.floor(pos[:, 1] / DX).astype(int)
+    u_tau = np.where(is_fluid & (row == 0), 0.01 * (1 + column), -1.0)
+    free = is_fluid & (row == rows - 1)
+    nu_t = parabolic_eddy_viscosity(pos, is_fluid, free, u_tau, DX, KAPPA, 0.25 * DX)
+    y = (row + 0.5) * DX
+    expected = KAPPA * 0.01 * (1 + column) * y * (1 - y / (rows * DX))
+    np.testing.assert_allclose(nu_t[is_fluid], expected[is_fluid], rtol=1e-12)
+    assert np.all(nu_t[~is_fluid] == 0.0)
+    # No free surface (a full tank), or no first row moving along a wall: no eddy viscosity.
+    assert not parabolic_eddy_viscosity(pos, is_fluid, np.zeros_like(free), u_tau, DX, KAPPA,
+                                        0.25 * DX).any()
+    assert not parabolic_eddy_viscosity(pos, is_fluid, free, np.full(len(pos), -1.0), DX, KAPPA,
+                                        0.25 * DX).any()
+
+
+def test_friction_slows_the_martin_and_moyce_surge_and_its_error_falls_with_resolution() -> None:
+    # The ladder a/dx = 10 / 20 / 40 with wall friction (about 25 s), and the free-slip
+    # run at 40. Measured (benchmarks/dam_break_front.py --width-over-dx N --wall-friction):
+    # front RMS 0.261 / 0.065 / 0.059 (0.078 at 80), against 0.248 / 0.047 / 0.073 with the
+    # stress on the first row alone, before the wall layer's eddy viscosity
+    # (engine.effects.wall_layer), and 0.241 / 0.048 / 0.088 free-slip; the front at T = 2.98
+    # 0.09 a behind the free-slip run's (Z 3.65 against 3.74; laboratory 3.67).
     ref = dam_break.reference(DEFAULT_VALIDATION)
-    last = []
-    for friction in (False, True):
-        scene = cases.dam_break_scene(2, 40, h_over_dx=1.2, wall_friction=friction)
+    rms, last = {}, {}
+    for resolution, friction in ((40, False), (10, True), (20, True), (40, True)):
+        scene = cases.dam_break_scene(2, resolution, h_over_dx=1.2, wall_friction=friction)
         run = cases.track(scene, lambda sim: cases.front_and_height(sim))
         assert run["rollbacks"] == 0
-        last.append(dam_break.front_at_reference(run["times"], run["values"][:, 0], ref)[-1])
-    assert last[1] < last[0] - 0.02
+        fronts = run["values"][:, 0]
+        last[resolution, friction] = dam_break.front_at_reference(run["times"], fronts, ref)[-1]
+        rms[resolution, friction] = dam_break.rms_error(run["times"], fronts, ref)
+    assert last[40, True] < last[40, False] - 0.02
+    assert rms[10, True] > rms[20, True] > rms[40, True]
+    assert rms[40, True] < 0.08
