@@ -34,12 +34,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--layers-mm", default="2,3,5", help="depths of the diagnostic fronts")
     ap.add_argument("--wall-friction", action="store_true",
                     help="enable the wall_friction effect (smooth-wall law of the wall)")
+    ap.add_argument("--wall-layer", action="store_true",
+                    help="with --wall-friction, its wall layer's eddy viscosity too")
     ap.add_argument("--out", default=str(ROOT / "runs" / "dam_break_front.json"))
     args = ap.parse_args(argv)
 
     layers = [float(mm) for mm in args.layers_mm.split(",")]
+    if args.wall_layer and not args.wall_friction:
+        ap.error("--wall-layer needs --wall-friction")
+    friction = {"wall_layer": args.wall_layer} if args.wall_friction else None
     scene = cases.dam_break_scene(2, args.width_over_dx, h_over_dx=args.h_over_dx,
-                                  wall_friction=args.wall_friction)
+                                  wall_friction=friction)
 
     def sample(sim):
         fluid = sim.state.position[sim.state.kind == FLUID]
@@ -65,12 +70,13 @@ def main(argv: list[str] | None = None) -> int:
     print("front of the water at least d deep (diagnostic): "
           + ", ".join(f"d = {mm} mm RMS {r:.4f}" for mm, r in layer_rms.items()))
     print(f"a/dx = {args.width_over_dx}, h = {args.h_over_dx} dx"
-          + (", wall friction" if args.wall_friction else "") + f": front RMS {rms:.4f}, "
+          + (", wall friction" if args.wall_friction else "")
+          + (" with its wall layer" if args.wall_layer else "") + f": front RMS {rms:.4f}, "
           f"residual height RMS {h_rms:.4f}, {run['steps']} steps, {run['rollbacks']} "
           f"rollbacks, {wall:.1f} s wall"
           + (f", failed: {run['failure']}" if run["failure"] else ""))
     out = {"width_over_dx": args.width_over_dx, "h_over_dx": args.h_over_dx,
-           "wall_friction": args.wall_friction, "rms": rms,
+           "wall_friction": args.wall_friction, "wall_layer": args.wall_layer, "rms": rms,
            "height_rms": h_rms, "layer_front_rms_by_depth_mm": layer_rms,
            "steps": run["steps"], "rollbacks": run["rollbacks"], "failure": run["failure"],
            "wall_s": wall, "T": ref[:, 0].tolist(), "Z_lab": ref[:, 1].tolist(),

@@ -110,6 +110,9 @@ class WallFriction(_Strict):
 
     roughness: float = Field(default=0.0, ge=0, allow_inf_nan=False,
                              description="equivalent sand-grain roughness k_s in m; 0: smooth")
+    wall_layer: bool = Field(default=False, description=(
+        "carry the stress up through the depth by the wall layer's eddy viscosity "
+        "(engine.effects.wall_layer); validated on the laboratory dam break only"))
 
 
 class Solitary(_Strict):

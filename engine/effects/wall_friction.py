@@ -25,8 +25,10 @@ capped at U dt (friction stops the particle, it never turns it back).
 
 The wall's face is dx / 2 outside the centres of its outermost particles (the lattice's
 envelope, engine.particles); its outward normal is that of the walls' kernel-gradient sum.
-The rows above the first feel the wall through the wall layer's eddy viscosity
-(engine.effects.wall_layer), which carries the stress up through the depth.
+With `wall_layer` the rows above the first feel the wall through the wall layer's eddy
+viscosity (engine.effects.wall_layer), which carries the stress up through the depth; without
+it they feel it only through the laminar viscosity. It is opt-in: on the Taro demo's inflow
+(dx 4 m, k_s 0.02 m) it made the run fail at 17.4 s (docs/engine.md).
 """
 
 from __future__ import annotations
@@ -136,6 +138,7 @@ class WallFriction(Effect):
         # The wall layer's viscosity is water's, also in a scene without the viscous term.
         self.nu = scene.nu or WATER_NU
         self.roughness = scene.effects.wall_friction.roughness
+        self.layer = scene.effects.wall_friction.wall_layer
         self._u_tau_max = 0.0
         self._nu_t_max = 0.0
 
@@ -144,6 +147,8 @@ class WallFriction(Effect):
         u_tau = apply_friction(ctx.ustar, ctx.vel, ctx.pos, ctx.is_fluid, nb_.indptr, nb_.nbr,
                                nb_.fij, self.dx, self.nu, self.roughness, ctx.dt)
         self._u_tau_max = float(u_tau.max(initial=0.0))
+        if not self.layer:
+            return
         # The turbulence of the wall layer carries the stress up through the depth.
         nu_t = parabolic_eddy_viscosity(ctx.pos, ctx.is_fluid, ctx.free, u_tau, self.dx, KAPPA,
                                         NEAREST_Y * self.dx)
@@ -154,5 +159,5 @@ class WallFriction(Effect):
             ctx.ustar[ctx.is_fluid] += ctx.dt * term[ctx.is_fluid]
 
     def values(self, sim: Simulation) -> dict[str, float]:
-        return {"friction_velocity_max": self._u_tau_max,
-                "wall_eddy_viscosity_max": self._nu_t_max}
+        layer = {"wall_eddy_viscosity_max": self._nu_t_max} if self.layer else {}
+        return {"friction_velocity_max": self._u_tau_max, **layer}

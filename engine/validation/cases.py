@@ -84,9 +84,10 @@ def _tank_cells(scene: Scene) -> float:
 # ---- dam break -------------------------------------------------------------------------------
 def dam_break_scene(dim: int, width_over_dx: int, *, alpha: float | str = 0.0,
                     h_over_dx: float = 1.0, rtol: float = 1e-6,
-                    duration: float | None = None, wall_friction: bool = False) -> Scene:
-    """Martin & Moyce's column (engine.validation.dam_break); in 3-D extruded DAM_3D_WIDTH a
-    wide between side walls."""
+                    duration: float | None = None,
+                    wall_friction: dict | None = None) -> Scene:
+    """Martin & Moyce's column (engine.validation.dam_break, wall_friction as there); in 3-D
+    extruded DAM_3D_WIDTH a wide between side walls."""
     data = dam_break.scene(width_over_dx, alpha=alpha, h_over_dx=h_over_dx, rtol=rtol,
                            wall_friction=wall_friction).model_dump(mode="json")
     if duration is not None:

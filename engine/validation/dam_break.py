@@ -36,7 +36,9 @@ T_MAX = 3.0
 
 
 def scene(width_over_dx: int, *, alpha: float | str = 0.0, h_over_dx: float = 1.2,
-          rtol: float = 1e-6, wall_friction: bool = False) -> Scene:
+          rtol: float = 1e-6, wall_friction: dict | None = None) -> Scene:
+    """wall_friction: the wall_friction effect's settings ({} for its defaults), None for
+    free-slip walls."""
     t_end = (T_MAX + 0.2) / math.sqrt(2 * G / A)
     return Scene.model_validate({
         "version": 1, "name": f"dam-break-mm-{width_over_dx}", "dimensions": 2,
@@ -45,7 +47,7 @@ def scene(width_over_dx: int, *, alpha: float | str = 0.0, h_over_dx: float = 1.
         "dx": A / width_over_dx, "h_over_dx": h_over_dx, "duration": t_end,
         "time_step": {"cfl": 0.25, "max": 0.001}, "alpha": alpha,
         "effects": {"viscosity": {"model": "laminar", "nu": 1e-6},
-                    **({"wall_friction": {}} if wall_friction else {})},
+                    **({"wall_friction": wall_friction} if wall_friction is not None else {})},
         "solver": {"rtol": rtol},
         "outputs": {"frames": [], "images": False},
     })

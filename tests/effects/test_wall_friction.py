@@ -125,21 +125,24 @@ def test_the_wall_layer_has_the_parabolic_eddy_viscosity_over_the_depth() -> Non
 
 
 def test_friction_slows_the_martin_and_moyce_surge_and_its_error_falls_with_resolution() -> None:
-    # The ladder a/dx = 10 / 20 / 40 with wall friction (about 25 s), and the free-slip
-    # run at 40. Measured (benchmarks/dam_break_front.py --width-over-dx N --wall-friction):
-    # front RMS 0.261 / 0.065 / 0.059 (0.078 at 80), against 0.248 / 0.047 / 0.073 with the
-    # stress on the first row alone, before the wall layer's eddy viscosity
-    # (engine.effects.wall_layer), and 0.241 / 0.048 / 0.088 free-slip; the front at T = 2.98
-    # 0.09 a behind the free-slip run's (Z 3.65 against 3.74; laboratory 3.67).
+    # About 45 s: a/dx = 40 free-slip and with the first-row stress alone, and the issue's
+    # ladder a/dx = 10 / 20 / 40 with the wall layer. Measured (benchmarks/dam_break_front.py
+    # --width-over-dx N --wall-friction [--wall-layer]): front RMS with the layer 0.261 /
+    # 0.065 / 0.059 (0.078 at 80), with the first-row stress alone 0.248 / 0.047 / 0.073,
+    # free-slip 0.241 / 0.048 / 0.088. Z at T = 2.98: 3.74 free-slip, 3.70 first row, 3.65
+    # with the layer (laboratory 3.67).
     ref = dam_break.reference(DEFAULT_VALIDATION)
+    runs = {"free-slip 40": (40, None), "first row 40": (40, {}),
+            **{f"layer {n}": (n, {"wall_layer": True}) for n in (10, 20, 40)}}
     rms, last = {}, {}
-    for resolution, friction in ((40, False), (10, True), (20, True), (40, True)):
+    for name, (resolution, friction) in runs.items():
         scene = cases.dam_break_scene(2, resolution, h_over_dx=1.2, wall_friction=friction)
         run = cases.track(scene, lambda sim: cases.front_and_height(sim))
         assert run["rollbacks"] == 0
         fronts = run["values"][:, 0]
-        last[resolution, friction] = dam_break.front_at_reference(run["times"], fronts, ref)[-1]
-        rms[resolution, friction] = dam_break.rms_error(run["times"], fronts, ref)
-    assert last[40, True] < last[40, False] - 0.02
-    assert rms[10, True] > rms[20, True] > rms[40, True]
-    assert rms[40, True] < 0.08
+        last[name] = dam_break.front_at_reference(run["times"], fronts, ref)[-1]
+        rms[name] = dam_break.rms_error(run["times"], fronts, ref)
+    assert last["first row 40"] < last["free-slip 40"] - 0.02
+    assert last["layer 40"] < last["first row 40"]
+    assert rms["layer 10"] > rms["layer 20"] > rms["layer 40"]
+    assert rms["layer 40"] < 0.08
