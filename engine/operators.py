@@ -97,14 +97,11 @@ def divergence(pos, vel, indptr, nbr, fij, volume, is_fluid, div_wall, corrected
                     for a in range(dim):
                         g[a, b] += volume * (vel[j, a] - vel[i, a]) * f * rb
         acc = 0.0
+        solved = np.zeros((1, dim))
         for a in range(dim):
-            row = np.zeros(dim)
-            row_out = np.zeros((1, dim))
-            for b in range(dim):
-                row[b] = g[a, b]
             # (G M^-1)_aa = (M^-1 G^T)_aa for symmetric M: solve M y = G[a, :]
-            _solve_small(m, row, row_out, 0)
-            acc += row_out[0, a]
+            _solve_small(m, g[a].copy(), solved, 0)
+            acc += solved[0, a]
         out[i] = acc + div_wall[i]
     return out
 

@@ -32,7 +32,7 @@ def parabolic_eddy_viscosity(pos: np.ndarray, is_fluid: np.ndarray, free: np.nda
     nu_t = np.zeros(len(pos))
     first = is_fluid & (u_tau >= 0.0)
     surface = is_fluid & free
-    if not first.any() or not surface.any() or is_fluid.all():
+    if not first.any() or not surface.any():  # no first row also means no wall
         return nu_t
     fluid = np.flatnonzero(is_fluid)
     water = pos[fluid]
